@@ -1,0 +1,2 @@
+//! The `pointweave` command-line tool.
+fn main() {}

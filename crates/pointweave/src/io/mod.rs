@@ -1,0 +1,168 @@
+//! Reading and writing point clouds, meshes and polylines.
+//!
+//! Formats are chosen from the file extension ([`Format::from_path`]); an unknown extension is an
+//! error that lists the known ones. Every reader returns a [`Dataset`]; every writer writes
+//! atomically through [`atomic::write_atomic`] (a temporary file in the same directory, renamed over
+//! the target only when everything was written), so a failed write never leaves a half-written
+//! file behind.
+//!
+//! Readers never trust counts in headers: memory is reserved only up to what the remaining file
+//! size can actually hold, so a header claiming 10^12 vertices fails with a clear error instead of
+//! an allocation failure. Every error names the file, the element and the position (line, or
+//! element index and byte offset for binary data) where reading went wrong.
+
+pub mod atomic;
+
+use std::path::{Path, PathBuf};
+
+use crate::types::{PointCloud, Polyline};
+
+/// A file format known to pointweave.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Format {
+    /// Stanford PLY (ascii, binary little or big endian).
+    Ply,
+    /// Wavefront OBJ.
+    Obj,
+    /// Object File Format.
+    Off,
+    /// Plain text, one point per line (`x y z` or `x y z nx ny nz`).
+    Xyz,
+    /// Point Cloud Library PCD (ascii or binary).
+    Pcd,
+    /// ASPRS LAS.
+    Las,
+    /// LASzip-compressed LAS.
+    Laz,
+}
+
+impl Format {
+    /// Every known format with its extensions (lower case, without the dot).
+    pub const EXTENSIONS: &'static [(&'static str, Format)] = &[
+        ("ply", Format::Ply),
+        ("obj", Format::Obj),
+        ("off", Format::Off),
+        ("xyz", Format::Xyz),
+        ("txt", Format::Xyz),
+        ("csv", Format::Xyz),
+        ("pts", Format::Xyz),
+        ("pcd", Format::Pcd),
+        ("las", Format::Las),
+        ("laz", Format::Laz),
+    ];
+
+    /// The format named by the extension of `path` (case-insensitive).
+    ///
+    /// # Errors
+    /// [`IoError::UnknownFormat`] when the extension is missing or not one of
+    /// [`Format::EXTENSIONS`].
+    pub fn from_path(path: &Path) -> Result<Format, IoError> {
+        let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).unwrap_or_default();
+        Self::EXTENSIONS
+            .iter()
+            .find(|(e, _)| *e == ext)
+            .map(|(_, f)| *f)
+            .ok_or_else(|| IoError::UnknownFormat { path: path.to_path_buf(), extension: ext })
+    }
+}
+
+/// What a file holds: points with their attributes, and any topology.
+///
+/// Indices in `triangles`, `edges` and `polylines` refer to `cloud.positions`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Dataset {
+    /// Positions with optional normals and colours.
+    pub cloud: PointCloud,
+    /// Triangles (polygons are fan-triangulated on reading).
+    pub triangles: Vec<[u32; 3]>,
+    /// Single edges (PLY `edge` element).
+    pub edges: Vec<[u32; 2]>,
+    /// Polylines (OBJ `l` lines); closed ones do not repeat their first index.
+    pub polylines: Vec<Polyline>,
+    /// Optional per-vertex texture coordinates (OBJ `vt`).
+    pub texcoords: Option<Vec<[f64; 2]>>,
+    /// The scale and offset the coordinates were stored with (LAS/LAZ), reused on writing so that
+    /// a read–write round trip keeps every coordinate exact.
+    pub quantization: Option<Quantization>,
+}
+
+impl Dataset {
+    /// A dataset holding only a point cloud.
+    pub fn from_cloud(cloud: PointCloud) -> Self {
+        Self { cloud, ..Self::default() }
+    }
+}
+
+/// Integer storage of coordinates: `coordinate = offset + scale * integer`, per axis.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Quantization {
+    /// Scale per axis.
+    pub scale: [f64; 3],
+    /// Offset per axis.
+    pub offset: [f64; 3],
+}
+
+/// Options for writing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WriteOptions {
+    /// Write text where the format has both (PLY, PCD). Default: binary.
+    pub ascii: bool,
+}
+
+impl Default for WriteOptions {
+    fn default() -> Self {
+        Self { ascii: false }
+    }
+}
+
+/// Why reading or writing failed. Every variant names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum IoError {
+    /// The operating system reported an error.
+    #[error("{}: {source}", path.display())]
+    Os {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The extension names no known format.
+    #[error("{}: unknown file format `.{extension}` (known: ply, obj, off, xyz/txt/csv/pts, pcd, las, laz)", path.display())]
+    UnknownFormat {
+        /// The file.
+        path: PathBuf,
+        /// The extension found (lower case, possibly empty).
+        extension: String,
+    },
+    /// The file content is not valid for its format.
+    #[error("{}: {location}: {message}", path.display())]
+    Malformed {
+        /// The file.
+        path: PathBuf,
+        /// Where it went wrong, e.g. `line 12`, `vertex 1234 (byte 56789)`, `header`.
+        location: String,
+        /// What is wrong, e.g. `expected 3 coordinates, found 2`.
+        message: String,
+    },
+    /// The data cannot be stored in this format (e.g. triangles in an XYZ file).
+    #[error("{}: {message}", path.display())]
+    Unsupported {
+        /// The file.
+        path: PathBuf,
+        /// What cannot be stored.
+        message: String,
+    },
+}
+
+impl IoError {
+    /// A [`IoError::Malformed`] error.
+    pub fn malformed(path: &Path, location: impl Into<String>, message: impl Into<String>) -> Self {
+        IoError::Malformed { path: path.to_path_buf(), location: location.into(), message: message.into() }
+    }
+
+    /// An [`IoError::Os`] error.
+    pub fn os(path: &Path, source: std::io::Error) -> Self {
+        IoError::Os { path: path.to_path_buf(), source }
+    }
+}
