@@ -12,6 +12,13 @@
 //! element index and byte offset for binary data) where reading went wrong.
 
 pub mod atomic;
+#[cfg(feature = "las")]
+pub mod las;
+pub mod obj;
+pub mod off;
+pub mod pcd;
+pub mod ply;
+pub mod xyz;
 
 use std::path::{Path, PathBuf};
 
@@ -165,4 +172,59 @@ impl IoError {
     pub fn os(path: &Path, source: std::io::Error) -> Self {
         IoError::Os { path: path.to_path_buf(), source }
     }
+}
+
+/// Reads `path` in the format named by its extension.
+///
+/// # Errors
+/// [`IoError::UnknownFormat`] for an unknown extension, [`IoError::Os`] when the file cannot be
+/// read, [`IoError::Malformed`] naming the element and position of the first problem.
+pub fn read(path: &Path) -> Result<Dataset, IoError> {
+    match Format::from_path(path)? {
+        Format::Ply => ply::read(path),
+        Format::Obj => obj::read(path),
+        Format::Off => off::read(path),
+        Format::Xyz => xyz::read(path),
+        Format::Pcd => pcd::read(path),
+        Format::Las | Format::Laz => read_las(path),
+    }
+}
+
+/// Writes `data` to `path` atomically, in the format named by its extension.
+///
+/// # Errors
+/// [`IoError::UnknownFormat`], [`IoError::Unsupported`] when the format cannot hold the data
+/// (e.g. triangles in XYZ), or [`IoError::Os`].
+pub fn write(path: &Path, data: &Dataset, options: &WriteOptions) -> Result<(), IoError> {
+    match Format::from_path(path)? {
+        Format::Ply => ply::write(path, data, options),
+        Format::Obj => obj::write(path, data, options),
+        Format::Off => off::write(path, data, options),
+        Format::Xyz => xyz::write(path, data, options),
+        Format::Pcd => pcd::write(path, data, options),
+        Format::Las | Format::Laz => write_las(path, data, options),
+    }
+}
+
+#[cfg(feature = "las")]
+fn read_las(path: &Path) -> Result<Dataset, IoError> {
+    las::read(path)
+}
+
+#[cfg(feature = "las")]
+fn write_las(path: &Path, data: &Dataset, options: &WriteOptions) -> Result<(), IoError> {
+    las::write(path, data, options)
+}
+
+#[cfg(not(feature = "las"))]
+fn read_las(path: &Path) -> Result<Dataset, IoError> {
+    Err(IoError::Unsupported {
+        path: path.to_path_buf(),
+        message: "LAS/LAZ support was not compiled in (feature `las`)".into(),
+    })
+}
+
+#[cfg(not(feature = "las"))]
+fn write_las(path: &Path, _data: &Dataset, _options: &WriteOptions) -> Result<(), IoError> {
+    read_las(path).map(|_| ())
 }

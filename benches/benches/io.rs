@@ -1,0 +1,4 @@
+//! Benchmarks: io (being written).
+fn main() {
+    divan::main();
+}

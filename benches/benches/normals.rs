@@ -1,0 +1,4 @@
+//! Benchmarks: normals (being written).
+fn main() {
+    divan::main();
+}

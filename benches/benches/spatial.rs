@@ -1,0 +1,4 @@
+//! Benchmarks: spatial (being written).
+fn main() {
+    divan::main();
+}

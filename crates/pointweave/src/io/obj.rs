@@ -1,0 +1,21 @@
+//! OBJ reading and writing (being written).
+
+use std::path::Path;
+
+use super::{Dataset, IoError, WriteOptions};
+
+/// Reads a OBJ file.
+///
+/// # Errors
+/// See [`super::read`].
+pub fn read(path: &Path) -> Result<Dataset, IoError> {
+    Err(IoError::Unsupported { path: path.to_path_buf(), message: "OBJ reading is not implemented yet".into() })
+}
+
+/// Writes a OBJ file atomically.
+///
+/// # Errors
+/// See [`super::write`].
+pub fn write(path: &Path, _data: &Dataset, _options: &WriteOptions) -> Result<(), IoError> {
+    Err(IoError::Unsupported { path: path.to_path_buf(), message: "OBJ writing is not implemented yet".into() })
+}

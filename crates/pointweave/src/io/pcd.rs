@@ -1,0 +1,21 @@
+//! PCD reading and writing (being written).
+
+use std::path::Path;
+
+use super::{Dataset, IoError, WriteOptions};
+
+/// Reads a PCD file.
+///
+/// # Errors
+/// See [`super::read`].
+pub fn read(path: &Path) -> Result<Dataset, IoError> {
+    Err(IoError::Unsupported { path: path.to_path_buf(), message: "PCD reading is not implemented yet".into() })
+}
+
+/// Writes a PCD file atomically.
+///
+/// # Errors
+/// See [`super::write`].
+pub fn write(path: &Path, _data: &Dataset, _options: &WriteOptions) -> Result<(), IoError> {
+    Err(IoError::Unsupported { path: path.to_path_buf(), message: "PCD writing is not implemented yet".into() })
+}
