@@ -1,1 +1,9 @@
-//! Placeholder: being written.
+//! Dense and sparse linear algebra used by the stages (thesis §2.4.3, §3.5, §6.5, §9.7).
+//!
+//! * [`eigen3`]: closed-form eigen decomposition of symmetric 3x3 matrices, the kernel of PCA
+//!   normals (one call per point, so it must be fast and robust for every input, including
+//!   repeated eigenvalues, rank-deficient and zero matrices).
+
+pub mod eigen3;
+
+pub use eigen3::{symmetric_eigen3, symmetric_eigen3_jacobi, SymmetricEigen3};
