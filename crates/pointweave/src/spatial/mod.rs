@@ -12,8 +12,15 @@
 //!   (duplicates) are returned like any other.
 
 pub mod brute_force;
+pub mod hash_grid;
+pub mod kdtree;
+pub mod morton;
+pub mod octree;
 
 pub use brute_force::BruteForce;
+pub use hash_grid::{Connectivity, HashGrid, HashGridError, VoxelKey};
+pub use kdtree::KdTree;
+pub use octree::{Octree, OctreeParams};
 
 use crate::types::Point3;
 
