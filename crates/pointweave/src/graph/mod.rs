@@ -1,1 +1,51 @@
-//! Placeholder: being written.
+//! Graphs on point indices (thesis §2.1, §2.4.2): undirected CSR graphs, connected components,
+//! union–find and minimum spanning forests.
+//!
+//! These are general building blocks: [`CsrGraph`] stores any undirected simple graph (the
+//! undirected kNN graph via [`CsrGraph::from_neighbourhoods`], a spanning tree via
+//! [`CsrGraph::from_edges`]); [`minimum_spanning_forest`] is Kruskal's algorithm with a parallel
+//! sort and a deterministic `(weight, i, j)` tie-break. Normal orientation
+//! ([`crate::normals::orient_mst`]) is the first user.
+
+pub mod csr;
+pub mod mst;
+pub mod union_find;
+
+pub use csr::{connected_components, Components, CsrGraph};
+pub use mst::{minimum_spanning_forest, SpanningForest, WeightedEdge};
+pub use union_find::UnionFind;
+
+/// Why a graph could not be built.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum GraphError {
+    /// An edge names a vertex that does not exist.
+    #[error("edge {edge} has endpoint {vertex}, but the graph has only {vertices} vertices")]
+    VertexOutOfRange {
+        /// Position of the edge in the input.
+        edge: usize,
+        /// The offending endpoint.
+        vertex: u32,
+        /// Number of vertices.
+        vertices: usize,
+    },
+    /// An edge weight is NaN or infinite.
+    #[error("edge {edge} has non-finite weight {weight}")]
+    NonFiniteWeight {
+        /// Position of the edge in the input.
+        edge: usize,
+        /// The weight.
+        weight: f64,
+    },
+    /// More vertices than `u32` indices can address.
+    #[error("{vertices} vertices exceed the supported maximum of u32::MAX")]
+    TooManyVertices {
+        /// Number of vertices requested.
+        vertices: usize,
+    },
+    /// A structure violates its invariants (reported by `validate`).
+    #[error("invalid graph: {what}")]
+    Invalid {
+        /// The first violation found.
+        what: String,
+    },
+}

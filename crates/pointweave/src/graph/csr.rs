@@ -1,0 +1,304 @@
+//! Undirected graphs in compressed sparse row (CSR) form, and connected components.
+
+use rayon::prelude::*;
+
+use super::GraphError;
+use crate::neighbourhood::Neighbourhoods;
+
+/// An undirected simple graph on the vertices `0..len()` in CSR form: the neighbours of vertex
+/// `i` are `targets[offsets[i]..offsets[i + 1]]`, sorted ascending, without duplicates and
+/// without `i` itself. Every edge `{i, j}` is stored twice, once in each row.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct CsrGraph {
+    /// `len() + 1` non-decreasing offsets into `targets`, starting at 0.
+    pub offsets: Vec<usize>,
+    /// Neighbour indices, row after row.
+    pub targets: Vec<u32>,
+}
+
+impl CsrGraph {
+    /// The undirected graph with the given edges on `vertices` vertices. Duplicate edges (in
+    /// either direction) are merged and self-loops `{i, i}` are dropped.
+    ///
+    /// Cost: `O(V + E log d)` with `d` the largest degree; rows are sorted in parallel, and the
+    /// result does not depend on the number of threads or on the order of `edges`.
+    ///
+    /// # Errors
+    /// [`GraphError::VertexOutOfRange`] naming the first edge with an endpoint `≥ vertices`;
+    /// [`GraphError::TooManyVertices`] if `vertices > u32::MAX`.
+    pub fn from_edges(vertices: usize, edges: &[[u32; 2]]) -> Result<Self, GraphError> {
+        if vertices > u32::MAX as usize {
+            return Err(GraphError::TooManyVertices { vertices });
+        }
+        if let Some((edge, e)) =
+            edges.iter().enumerate().find(|(_, e)| e[0] as usize >= vertices || e[1] as usize >= vertices)
+        {
+            let vertex = if e[0] as usize >= vertices { e[0] } else { e[1] };
+            return Err(GraphError::VertexOutOfRange { edge, vertex, vertices });
+        }
+        let mut degree = vec![0usize; vertices];
+        for e in edges {
+            if e[0] != e[1] {
+                degree[e[0] as usize] += 1;
+                degree[e[1] as usize] += 1;
+            }
+        }
+        let mut offsets = Vec::with_capacity(vertices + 1);
+        offsets.push(0usize);
+        for d in &degree {
+            offsets.push(offsets.last().copied().unwrap_or(0) + d);
+        }
+        let mut fill = offsets[..vertices].to_vec();
+        let mut targets = vec![0u32; offsets[vertices]];
+        for e in edges {
+            if e[0] != e[1] {
+                let (a, b) = (e[0] as usize, e[1] as usize);
+                targets[fill[a]] = e[1];
+                fill[a] += 1;
+                targets[fill[b]] = e[0];
+                fill[b] += 1;
+            }
+        }
+        Ok(Self::sorted_dedup(offsets, targets))
+    }
+
+    /// The undirected kNN (or ball) graph of a neighbourhood: `{i, j}` is an edge when `j` is a
+    /// neighbour of `i` or `i` a neighbour of `j` (thesis §2.1, "undirected kNN graph").
+    pub fn from_neighbourhoods(neighbourhoods: &Neighbourhoods) -> Self {
+        let n = neighbourhoods.len();
+        let mut degree = vec![0usize; n];
+        for i in 0..n {
+            for &j in neighbourhoods.of(i) {
+                if j as usize != i {
+                    degree[i] += 1;
+                    degree[j as usize] += 1;
+                }
+            }
+        }
+        let mut offsets = Vec::with_capacity(n + 1);
+        offsets.push(0usize);
+        for d in &degree {
+            offsets.push(offsets.last().copied().unwrap_or(0) + d);
+        }
+        let mut fill = offsets[..n].to_vec();
+        let mut targets = vec![0u32; offsets[n]];
+        for i in 0..n {
+            for &j in neighbourhoods.of(i) {
+                if j as usize != i {
+                    targets[fill[i]] = j;
+                    fill[i] += 1;
+                    targets[fill[j as usize]] = i as u32;
+                    fill[j as usize] += 1;
+                }
+            }
+        }
+        Self::sorted_dedup(offsets, targets)
+    }
+
+    /// Sorts every row, removes duplicates and compacts.
+    fn sorted_dedup(offsets: Vec<usize>, mut targets: Vec<u32>) -> Self {
+        let n = offsets.len() - 1;
+        let mut rows: Vec<&mut [u32]> = Vec::with_capacity(n);
+        let mut rest: &mut [u32] = &mut targets;
+        for i in 0..n {
+            let (row, tail) = rest.split_at_mut(offsets[i + 1] - offsets[i]);
+            rows.push(row);
+            rest = tail;
+        }
+        let unique: Vec<usize> = rows
+            .par_iter_mut()
+            .with_min_len(1024)
+            .map(|row| {
+                row.sort_unstable();
+                let mut w = 0;
+                for r in 0..row.len() {
+                    if r == 0 || row[r] != row[w - 1] {
+                        row[w] = row[r];
+                        w += 1;
+                    }
+                }
+                w
+            })
+            .collect();
+        let mut new_offsets = Vec::with_capacity(n + 1);
+        new_offsets.push(0);
+        let mut w = 0;
+        for i in 0..n {
+            let start = offsets[i];
+            targets.copy_within(start..start + unique[i], w);
+            w += unique[i];
+            new_offsets.push(w);
+        }
+        targets.truncate(w);
+        targets.shrink_to_fit();
+        Self { offsets: new_offsets, targets }
+    }
+
+    /// Number of vertices.
+    pub fn len(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    /// Whether the graph has no vertices.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Number of undirected edges.
+    pub fn edge_count(&self) -> usize {
+        self.targets.len() / 2
+    }
+
+    /// Neighbours of vertex `i`, ascending.
+    pub fn neighbours(&self, i: usize) -> &[u32] {
+        &self.targets[self.offsets[i]..self.offsets[i + 1]]
+    }
+
+    /// Degree of vertex `i`.
+    pub fn degree(&self, i: usize) -> usize {
+        self.offsets[i + 1] - self.offsets[i]
+    }
+
+    /// Every undirected edge once, as `[i, j]` with `i < j`, in ascending order.
+    pub fn edges(&self) -> impl Iterator<Item = [u32; 2]> + '_ {
+        (0..self.len()).flat_map(move |i| {
+            self.neighbours(i).iter().filter(move |&&j| (j as usize) > i).map(move |&j| [i as u32, j])
+        })
+    }
+
+    /// Checks the CSR invariants: offsets start at 0, are non-decreasing and end at
+    /// `targets.len()`; rows are strictly ascending, in range, without self-loops; every edge is
+    /// stored in both directions.
+    ///
+    /// # Errors
+    /// [`GraphError::Invalid`] describing the first violation.
+    pub fn validate(&self) -> Result<(), GraphError> {
+        let bad = |what: String| Err(GraphError::Invalid { what });
+        if self.offsets.first() != Some(&0) {
+            return bad("offsets must start with 0".into());
+        }
+        if self.offsets.last() != Some(&self.targets.len()) {
+            return bad("last offset must equal the number of targets".into());
+        }
+        let n = self.len();
+        for i in 0..n {
+            if self.offsets[i + 1] < self.offsets[i] {
+                return bad(format!("offsets decrease at vertex {i}"));
+            }
+            let row = self.neighbours(i);
+            for (r, &j) in row.iter().enumerate() {
+                if j as usize >= n {
+                    return bad(format!("vertex {i} has neighbour {j} out of range"));
+                }
+                if j as usize == i {
+                    return bad(format!("vertex {i} has a self-loop"));
+                }
+                if r > 0 && row[r - 1] >= j {
+                    return bad(format!("row of vertex {i} is not strictly ascending"));
+                }
+                if self.neighbours(j as usize).binary_search(&(i as u32)).is_err() {
+                    return bad(format!("edge {i}-{j} is stored in one direction only"));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Connected components of a graph.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Components {
+    /// Component label of every vertex, in `0..count`; components are numbered in the order of
+    /// their smallest vertex.
+    pub labels: Vec<u32>,
+    /// Number of components (isolated vertices count as components).
+    pub count: usize,
+}
+
+impl Components {
+    /// Vertex count of each component.
+    pub fn sizes(&self) -> Vec<usize> {
+        let mut sizes = vec![0usize; self.count];
+        for &l in &self.labels {
+            sizes[l as usize] += 1;
+        }
+        sizes
+    }
+}
+
+/// Connected components by breadth-first search (iterative, `O(V + E)`).
+pub fn connected_components(graph: &CsrGraph) -> Components {
+    let n = graph.len();
+    let mut labels = vec![u32::MAX; n];
+    let mut queue = Vec::new();
+    let mut count = 0u32;
+    for s in 0..n {
+        if labels[s] != u32::MAX {
+            continue;
+        }
+        labels[s] = count;
+        queue.clear();
+        queue.push(s as u32);
+        let mut head = 0;
+        while head < queue.len() {
+            let v = queue[head] as usize;
+            head += 1;
+            for &w in graph.neighbours(v) {
+                if labels[w as usize] == u32::MAX {
+                    labels[w as usize] = count;
+                    queue.push(w);
+                }
+            }
+        }
+        count += 1;
+    }
+    Components { labels, count: count as usize }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn from_edges_merges_duplicates_and_drops_loops() {
+        let g = CsrGraph::from_edges(5, &[[0, 1], [1, 0], [2, 2], [3, 1], [1, 3], [4, 0]]).unwrap();
+        g.validate().unwrap();
+        assert_eq!(g.neighbours(0), &[1, 4]);
+        assert_eq!(g.neighbours(1), &[0, 3]);
+        assert_eq!(g.neighbours(2), &[] as &[u32]);
+        assert_eq!(g.edge_count(), 3);
+        assert_eq!(g.edges().collect::<Vec<_>>(), vec![[0, 1], [0, 4], [1, 3]]);
+        assert!(matches!(
+            CsrGraph::from_edges(3, &[[0, 1], [1, 7]]),
+            Err(GraphError::VertexOutOfRange { edge: 1, vertex: 7, vertices: 3 })
+        ));
+    }
+
+    #[test]
+    fn from_neighbourhoods_is_symmetric_union() {
+        // 0 -> {1}, 1 -> {2}, 2 -> {1}, 3 -> {2}
+        let nb = Neighbourhoods { offsets: vec![0, 1, 2, 3, 4], indices: vec![1, 2, 1, 2], distances: vec![1.0; 4] };
+        let g = CsrGraph::from_neighbourhoods(&nb);
+        g.validate().unwrap();
+        assert_eq!(g.neighbours(1), &[0, 2]);
+        assert_eq!(g.neighbours(2), &[1, 3]);
+        assert_eq!(g.edge_count(), 3);
+        let c = connected_components(&g);
+        assert_eq!(c.count, 1);
+    }
+
+    #[test]
+    fn components_are_numbered_by_smallest_vertex() {
+        let g = CsrGraph::from_edges(6, &[[5, 3], [1, 4], [4, 2]]).unwrap();
+        let c = connected_components(&g);
+        assert_eq!(c.labels, vec![0, 1, 1, 2, 1, 2]);
+        assert_eq!(c.count, 3);
+        assert_eq!(c.sizes(), vec![1, 3, 2]);
+    }
+
+    #[test]
+    fn validate_catches_one_way_edge() {
+        let g = CsrGraph { offsets: vec![0, 1, 1], targets: vec![1] };
+        assert!(g.validate().is_err());
+    }
+}

@@ -1,0 +1,211 @@
+//! Minimum spanning forests by Kruskal's algorithm: parallel sort, then union–find.
+//!
+//! Ties are broken deterministically by the key `(weight, i, j)` with `i < j` (weights compared
+//! with `f64::total_cmp`), so the forest is unique and does not depend on the input order or the
+//! number of threads. Cost: `O(E log E)` for the (parallel, unstable, on unique 128-bit keys) sort,
+//! then `O(E α(V))` for the sequential union–find pass.
+
+use rayon::prelude::*;
+
+use super::union_find::UnionFind;
+use super::GraphError;
+
+/// An undirected weighted edge `{i, j}`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WeightedEdge {
+    /// One endpoint.
+    pub i: u32,
+    /// The other endpoint.
+    pub j: u32,
+    /// The weight (any finite value; smaller is preferred).
+    pub weight: f64,
+}
+
+/// A minimum spanning forest: one minimum spanning tree per connected component of the input.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpanningForest {
+    /// Tree edges with `i < j`, in the order they were accepted (ascending `(weight, i, j)`).
+    pub edges: Vec<WeightedEdge>,
+    /// Number of trees (connected components of the input graph, isolated vertices included).
+    pub components: usize,
+    /// Component label of every vertex, in `0..components`, numbered in the order of each
+    /// component's smallest vertex.
+    pub labels: Vec<u32>,
+    /// Sum of the tree edge weights, added in acceptance order.
+    pub total_weight: f64,
+}
+
+/// Maps an `f64` to a `u64` whose unsigned order is `f64::total_cmp`.
+#[inline]
+fn ordered_bits(w: f64) -> u64 {
+    let b = w.to_bits();
+    if b >> 63 == 1 {
+        !b
+    } else {
+        b | (1 << 63)
+    }
+}
+
+/// Inverse of [`ordered_bits`].
+#[inline]
+fn from_ordered_bits(b: u64) -> f64 {
+    if b >> 63 == 1 {
+        f64::from_bits(b & !(1 << 63))
+    } else {
+        f64::from_bits(!b)
+    }
+}
+
+/// The minimum spanning forest of the graph on `vertices` vertices with the given edges
+/// (Kruskal). Self-loops are ignored; parallel edges are allowed (the lightest one wins).
+///
+/// # Errors
+/// [`GraphError::VertexOutOfRange`] for an endpoint `≥ vertices`, [`GraphError::NonFiniteWeight`]
+/// for a NaN or infinite weight (each naming the first offending edge), and
+/// [`GraphError::TooManyVertices`].
+///
+/// # Example
+/// ```
+/// use pointweave::graph::{minimum_spanning_forest, WeightedEdge};
+/// let e = |i, j, weight| WeightedEdge { i, j, weight };
+/// let f = minimum_spanning_forest(4, &[e(0, 1, 1.0), e(1, 2, 2.0), e(0, 2, 0.5), e(2, 3, 1.0)]).unwrap();
+/// assert_eq!(f.edges.len(), 3);
+/// assert_eq!(f.total_weight, 2.5);
+/// ```
+pub fn minimum_spanning_forest(vertices: usize, edges: &[WeightedEdge]) -> Result<SpanningForest, GraphError> {
+    if vertices > u32::MAX as usize {
+        return Err(GraphError::TooManyVertices { vertices });
+    }
+    let bad = edges
+        .par_iter()
+        .position_first(|e| e.i as usize >= vertices || e.j as usize >= vertices || !e.weight.is_finite());
+    if let Some(edge) = bad {
+        let e = edges[edge];
+        if !e.weight.is_finite() {
+            return Err(GraphError::NonFiniteWeight { edge, weight: e.weight });
+        }
+        let vertex = if e.i as usize >= vertices { e.i } else { e.j };
+        return Err(GraphError::VertexOutOfRange { edge, vertex, vertices });
+    }
+    let mut keys: Vec<u128> = edges
+        .par_iter()
+        .filter(|e| e.i != e.j)
+        .map(|e| {
+            let (i, j) = if e.i < e.j { (e.i, e.j) } else { (e.j, e.i) };
+            (ordered_bits(e.weight) as u128) << 64 | (i as u128) << 32 | j as u128
+        })
+        .collect();
+    keys.par_sort_unstable();
+    let mut uf = UnionFind::new(vertices);
+    let mut tree = Vec::with_capacity(vertices.saturating_sub(1));
+    let mut total_weight = 0.0;
+    for key in keys {
+        let (i, j) = ((key >> 32) as u32, key as u32);
+        if uf.union(i, j) {
+            let weight = from_ordered_bits((key >> 64) as u64);
+            total_weight += weight;
+            tree.push(WeightedEdge { i, j, weight });
+            if uf.set_count() == 1 {
+                break;
+            }
+        }
+    }
+    let labels = uf.labels();
+    Ok(SpanningForest { edges: tree, components: uf.set_count(), labels, total_weight })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn e(i: u32, j: u32, weight: f64) -> WeightedEdge {
+        WeightedEdge { i, j, weight }
+    }
+
+    /// Brute-force oracle: the minimum total weight over all spanning trees of a small graph.
+    fn brute_force_min_weight(n: usize, edges: &[WeightedEdge]) -> Option<f64> {
+        let m = edges.len();
+        let mut best: Option<f64> = None;
+        for mask in 0u32..(1 << m) {
+            if mask.count_ones() as usize != n - 1 {
+                continue;
+            }
+            let mut uf = UnionFind::new(n);
+            let mut w = 0.0;
+            let mut ok = true;
+            for (b, ed) in edges.iter().enumerate() {
+                if mask >> b & 1 == 1 {
+                    ok &= uf.union(ed.i, ed.j);
+                    w += ed.weight;
+                }
+            }
+            if ok && best.is_none_or(|x| w < x) {
+                best = Some(w);
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn ordered_bits_roundtrip_and_order() {
+        let xs = [-1e300, -2.0, -0.0, 0.0, 1e-300, 0.5, 1.0, 3e10];
+        for w in xs.windows(2) {
+            assert!(ordered_bits(w[0]) < ordered_bits(w[1]));
+        }
+        for x in xs {
+            assert_eq!(from_ordered_bits(ordered_bits(x)).to_bits(), x.to_bits());
+        }
+    }
+
+    #[test]
+    fn matches_brute_force_on_seeded_random_graphs() {
+        let mut state = 0x5EED_0057u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 33) as u32
+        };
+        for _case in 0..200 {
+            let n = 2 + (next() % 6) as usize;
+            let m = (next() % 12) as usize;
+            let edges: Vec<_> = (0..m).map(|_| e(next() % n as u32, next() % n as u32, (next() % 5) as f64)).collect();
+            let f = minimum_spanning_forest(n, &edges).unwrap();
+            let mut uf = UnionFind::new(n);
+            for ed in &edges {
+                uf.union(ed.i, ed.j);
+            }
+            assert_eq!(f.components, uf.set_count());
+            assert_eq!(f.edges.len(), n - f.components);
+            if f.components == 1 {
+                assert_eq!(Some(f.total_weight), brute_force_min_weight(n, &edges));
+            }
+        }
+    }
+
+    #[test]
+    fn ties_are_broken_by_indices_regardless_of_order() {
+        let a = [e(2, 3, 1.0), e(0, 1, 1.0), e(1, 2, 1.0), e(3, 0, 1.0), e(0, 2, 1.0)];
+        let mut b = a;
+        b.reverse();
+        for ed in b.iter_mut() {
+            std::mem::swap(&mut ed.i, &mut ed.j);
+        }
+        let fa = minimum_spanning_forest(4, &a).unwrap();
+        let fb = minimum_spanning_forest(4, &b).unwrap();
+        assert_eq!(fa, fb);
+        assert_eq!(fa.edges.iter().map(|x| (x.i, x.j)).collect::<Vec<_>>(), vec![(0, 1), (0, 2), (0, 3)]);
+    }
+
+    #[test]
+    fn errors_name_the_edge() {
+        assert!(matches!(
+            minimum_spanning_forest(3, &[e(0, 1, 1.0), e(1, 2, f64::NAN)]),
+            Err(GraphError::NonFiniteWeight { edge: 1, .. })
+        ));
+        assert!(matches!(
+            minimum_spanning_forest(3, &[e(0, 5, 1.0)]),
+            Err(GraphError::VertexOutOfRange { edge: 0, vertex: 5, vertices: 3 })
+        ));
+        let f = minimum_spanning_forest(3, &[e(1, 1, 0.0)]).unwrap();
+        assert_eq!((f.components, f.labels), (3, vec![0, 1, 2]));
+    }
+}
