@@ -26,6 +26,11 @@
 //! | [`shapes::disc_height_field`]`(n, seed)` | `z = 0.2 sin(2x) cos(2y)`, `x² + y² ≤ 1` | jittered sunflower spiral, radius `√((i+½)/n)`, golden angle, ±0.25 spacing jitter | `(-f_x, -f_y, 1)/‖·‖` (up) |
 //! | [`shapes::disc_with_holes`]`(n, holes, seed)` | same field | `disc_height_field(n, seed)` minus points strictly inside the `xy` circles `([cx, cy], radius)` | up |
 //! | [`shapes::uniform_cube`]`(n, seed)` | volume `[0, 1)³` | uniform | none (returns `Vec<Point3>`) |
+//! | [`shapes::circle`]`(n, r, seed)` | `x² + y² = r²`, `z = 0` (a curve) | uniform angle | `(cos θ, sin θ, 0)` (outward, in-plane) |
+//!
+//! Exact residuals for error measurement: [`shapes::torus_signed_distance`],
+//! [`shapes::double_torus_implicit`] / [`shapes::double_torus_gradient`], [`shapes::height_field`] /
+//! [`shapes::height_field_normal`] (for the sphere, `|p| - r`).
 //!
 //! Transformations: [`shapes::add_noise`] (i.i.d. `N(0, σ²)` per coordinate, normals kept),
 //! [`shapes::scaled`] (about the origin; negative factors flip normals to stay outward),

@@ -94,6 +94,27 @@ pub fn torus(n: usize, major: f64, minor: f64, seed: u64) -> Sample {
     Sample { points, normals }
 }
 
+/// Exact signed distance from `p` to the torus of [`torus`] (`major` R, `minor` r, axis `z`):
+/// `sqrt((sqrt(x² + y²) - R)² + z²) - r`, negative inside the solid torus.
+pub fn torus_signed_distance(p: Point3, major: f64, minor: f64) -> f64 {
+    (p.x.hypot(p.y) - major).hypot(p.z) - minor
+}
+
+/// `n` points uniformly distributed on the circle of `radius` around the origin in the plane
+/// `z = 0` (angle `2π · uniform()`), with the outward in-plane unit normal `(cos θ, sin θ, 0)`.
+/// For curve tests (1D reconstruction, boundary loops, polyline smoothing).
+pub fn circle(n: usize, radius: f64, seed: u64) -> Sample {
+    let mut rng = Rng::new(seed);
+    let mut points = Vec::with_capacity(n);
+    let mut normals = Vec::with_capacity(n);
+    for _ in 0..n {
+        let (s, c) = (std::f64::consts::TAU * rng.uniform()).sin_cos();
+        points.push(Point3::new(radius * c, radius * s, 0.0));
+        normals.push(Vector3::new(c, s, 0.0) * if radius < 0.0 { -1.0 } else { 1.0 });
+    }
+    Sample { points, normals }
+}
+
 /// The genus-2 implicit function of [`double_torus`]:
 /// `F(x, y, z) = (x (x-1)² (x-2) + y²)² + z² - c` with `c = DOUBLE_TORUS_C`.
 pub fn double_torus_implicit(p: Point3) -> f64 {
@@ -449,6 +470,43 @@ mod tests {
     }
 
     #[test]
+    fn circle_and_torus_distance() {
+        let c = circle(500, 3.0, 22);
+        assert_eq!(c.len(), 500);
+        assert_unit(&c);
+        for (p, nm) in c.points.iter().zip(&c.normals) {
+            assert!((p.length() - 3.0).abs() < 1e-14 && p.z == 0.0);
+            assert!((*nm * 3.0 - *p).length() < 1e-14);
+        }
+        let t = torus(1000, 2.0, 0.5, 23);
+        assert!(t.points.iter().all(|p| torus_signed_distance(*p, 2.0, 0.5).abs() < 1e-14));
+        for (p, nm) in t.points.iter().zip(&t.normals) {
+            let d = torus_signed_distance(*p + *nm * 0.1, 2.0, 0.5);
+            assert!((d - 0.1).abs() < 1e-12, "moving 0.1 along the normal gives distance {d}");
+        }
+        assert!((torus_signed_distance(Point3::new(2.0, 0.0, 0.0), 2.0, 0.5) + 0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn generators_are_scale_free() {
+        // Scaling by 1e-3 and 1e3 keeps normals and relative geometry (no hidden absolute constants).
+        let s = torus(2000, 1.0, 0.4, 24);
+        for factor in [1e-3, 1e3] {
+            let t = scaled(&s, factor);
+            assert_eq!(t.normals, s.normals);
+            for (p, q) in t.points.iter().zip(&s.points) {
+                assert!((*p - *q * factor).length() <= 1e-15 * factor);
+                assert!(torus_signed_distance(*p, factor, 0.4 * factor).abs() < 1e-12 * factor);
+            }
+        }
+        let flipped = scaled(&s, -2.0);
+        // A point reflection: normals are negated and still point out of the (symmetric) torus.
+        for (p, nm) in flipped.points.iter().zip(&flipped.normals) {
+            assert!((torus_signed_distance(*p + *nm * 0.01, 2.0, 0.8) - 0.01).abs() < 1e-12);
+        }
+    }
+
+    #[test]
     fn double_torus_residual_normals_and_extent() {
         let n = 5_000;
         let s = double_torus(n, 3);
@@ -622,13 +680,14 @@ mod tests {
     #[test]
     fn seeds_are_deterministic_and_distinct() {
         type Gen = fn(u64) -> Sample;
-        let gens: [(&str, Gen); 6] = [
+        let gens: [(&str, Gen); 7] = [
             ("sphere", |s| sphere(200, 1.0, s)),
             ("torus", |s| torus(200, 1.0, 0.3, s)),
             ("double_torus", |s| double_torus(200, s)),
             ("plane_patch", |s| plane_patch(200, s)),
             ("disc_height_field", |s| disc_height_field(200, s)),
             ("disc_with_holes", |s| disc_with_holes(200, &[([0.0, 0.0], 0.3)], s)),
+            ("circle", |s| circle(200, 1.0, s)),
         ];
         for (name, g) in gens {
             assert_eq!(g(100), g(100), "{name}: same seed must give the same sample");
