@@ -7,7 +7,7 @@
 use rayon::prelude::*;
 
 use crate::progress::Progress;
-use crate::spatial::{Neighbour, SpatialIndex};
+use crate::spatial::{morton, Neighbour, SpatialIndex};
 
 /// A length given either in the data's units or relative to the average point spacing.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -79,6 +79,65 @@ impl Neighbourhoods {
     pub fn distances_of(&self, i: usize) -> &[f64] {
         &self.distances[self.offsets[i]..self.offsets[i + 1]]
     }
+
+    /// Checks the CSR invariants for a cloud of `n_points` points: `n_points + 1` offsets starting
+    /// at 0, non-decreasing, ending at the number of entries; one distance per index; every
+    /// neighbour index in range, not the centre itself and not repeated; distances finite,
+    /// non-negative and non-decreasing within each neighbourhood. O(total · log k).
+    ///
+    /// (Ties in index order are not checked: two squared distances that differ can have the same
+    /// square root, so the stored distances cannot tell such ties apart.)
+    ///
+    /// # Errors
+    /// The first violated invariant as an [`InvalidNeighbourhoods`] variant naming the point.
+    pub fn validate(&self, n_points: usize) -> Result<(), InvalidNeighbourhoods> {
+        if self.offsets.len() != n_points + 1 {
+            return Err(InvalidNeighbourhoods::OffsetCount { expected: n_points + 1, found: self.offsets.len() });
+        }
+        if self.offsets[0] != 0 {
+            return Err(InvalidNeighbourhoods::OffsetStart { found: self.offsets[0] });
+        }
+        if self.distances.len() != self.indices.len() {
+            return Err(InvalidNeighbourhoods::DistanceCount {
+                indices: self.indices.len(),
+                distances: self.distances.len(),
+            });
+        }
+        if let Some(point) = self.offsets.windows(2).position(|w| w[1] < w[0]) {
+            return Err(InvalidNeighbourhoods::OffsetsDecrease { point });
+        }
+        if self.offsets[n_points] != self.indices.len() {
+            return Err(InvalidNeighbourhoods::OffsetEnd {
+                found: self.offsets[n_points],
+                entries: self.indices.len(),
+            });
+        }
+        let mut scratch = Vec::new();
+        for point in 0..n_points {
+            let (idx, dist) = (self.of(point), self.distances_of(point));
+            for (position, (&neighbour, &d)) in idx.iter().zip(dist).enumerate() {
+                if neighbour as usize >= n_points {
+                    return Err(InvalidNeighbourhoods::IndexOutOfRange { point, neighbour });
+                }
+                if neighbour as usize == point {
+                    return Err(InvalidNeighbourhoods::SelfNeighbour { point });
+                }
+                if !(d.is_finite() && d >= 0.0) {
+                    return Err(InvalidNeighbourhoods::BadDistance { point, position, distance: d });
+                }
+                if position > 0 && d < dist[position - 1] {
+                    return Err(InvalidNeighbourhoods::Unsorted { point, position });
+                }
+            }
+            scratch.clear();
+            scratch.extend_from_slice(idx);
+            scratch.sort_unstable();
+            if let Some(w) = scratch.windows(2).find(|w| w[0] == w[1]) {
+                return Err(InvalidNeighbourhoods::Repeated { point, neighbour: w[0] });
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Why neighbourhoods could not be computed.
@@ -104,6 +163,87 @@ pub enum NeighbourhoodError {
     /// The operation was cancelled through its progress callback.
     #[error("cancelled")]
     Cancelled,
+}
+
+/// A broken invariant found by [`Neighbourhoods::validate`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum InvalidNeighbourhoods {
+    /// The number of offsets is not `n + 1`.
+    #[error("expected {expected} offsets (points + 1), found {found}")]
+    OffsetCount {
+        /// `n + 1`.
+        expected: usize,
+        /// The number of offsets.
+        found: usize,
+    },
+    /// The first offset is not 0.
+    #[error("the first offset is {found}, not 0")]
+    OffsetStart {
+        /// The first offset.
+        found: usize,
+    },
+    /// The last offset is not the number of entries.
+    #[error("the last offset is {found} but there are {entries} entries")]
+    OffsetEnd {
+        /// The last offset.
+        found: usize,
+        /// The length of `indices`.
+        entries: usize,
+    },
+    /// `offsets[point + 1] < offsets[point]`.
+    #[error("offsets decrease after point {point}")]
+    OffsetsDecrease {
+        /// The point whose range ends before it starts.
+        point: usize,
+    },
+    /// `indices` and `distances` differ in length.
+    #[error("{indices} neighbour indices but {distances} distances")]
+    DistanceCount {
+        /// Length of `indices`.
+        indices: usize,
+        /// Length of `distances`.
+        distances: usize,
+    },
+    /// A neighbour index is not a point of the cloud.
+    #[error("point {point} has neighbour {neighbour}, which is out of range")]
+    IndexOutOfRange {
+        /// The centre point.
+        point: usize,
+        /// The bad neighbour index.
+        neighbour: u32,
+    },
+    /// A point is its own neighbour.
+    #[error("point {point} is listed as its own neighbour")]
+    SelfNeighbour {
+        /// The point.
+        point: usize,
+    },
+    /// A neighbour appears twice in one neighbourhood.
+    #[error("point {point} lists neighbour {neighbour} more than once")]
+    Repeated {
+        /// The centre point.
+        point: usize,
+        /// The repeated neighbour.
+        neighbour: u32,
+    },
+    /// A distance is negative or not finite.
+    #[error("point {point} has distance {distance} at position {position}")]
+    BadDistance {
+        /// The centre point.
+        point: usize,
+        /// Position within the neighbourhood.
+        position: usize,
+        /// The bad distance.
+        distance: f64,
+    },
+    /// Distances decrease within a neighbourhood.
+    #[error("the neighbours of point {point} are not sorted by distance at position {position}")]
+    Unsorted {
+        /// The centre point.
+        point: usize,
+        /// Position of the first entry closer than its predecessor.
+        position: usize,
+    },
 }
 
 impl Length {
@@ -163,38 +303,79 @@ pub fn compute(
     };
     progress.start("neighbourhoods", n as u64);
     let points = index.points();
-    let chunks: Vec<Result<Vec<Vec<Neighbour>>, NeighbourhoodError>> = (0..n.div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|c| {
+    // Query in Morton order: consecutive queries touch the same part of the index (cache
+    // locality); each point's result is written back to its own slot below, so the output is
+    // the same as querying in point order.
+    let order = morton::order(points);
+    let chunks: Vec<Result<Chunk, NeighbourhoodError>> = order
+        .par_chunks(CHUNK)
+        .map(|ids| {
             if progress.is_cancelled() {
                 return Err(NeighbourhoodError::Cancelled);
             }
-            let range = c * CHUNK..((c + 1) * CHUNK).min(n);
-            let mut out = Vec::with_capacity(range.len());
-            for i in range {
-                let mut nb = Vec::new();
+            let mut chunk = Chunk { starts: Vec::with_capacity(ids.len() + 1), entries: Vec::new() };
+            chunk.starts.push(0);
+            let mut nb = Vec::new();
+            for &i in ids {
                 if k == usize::MAX {
-                    index.ball(points[i], radius, Some(i as u32), &mut nb);
+                    index.ball(points[i as usize], radius, Some(i), &mut nb);
                 } else {
-                    index.knn(points[i], k, radius, Some(i as u32), &mut nb);
+                    index.knn(points[i as usize], k, radius, Some(i), &mut nb);
                 }
-                out.push(nb);
+                chunk.entries.extend_from_slice(&nb);
+                chunk.starts.push(chunk.entries.len());
             }
-            progress.advance(out.len() as u64);
-            Ok(out)
+            progress.advance(ids.len() as u64);
+            Ok(chunk)
         })
         .collect();
-    let mut result = Neighbourhoods { offsets: Vec::with_capacity(n + 1), indices: Vec::new(), distances: Vec::new() };
-    result.offsets.push(0);
-    for chunk in chunks {
-        for nb in chunk? {
-            result.indices.extend(nb.iter().map(|x| x.index));
-            result.distances.extend(nb.iter().map(|x| x.distance_squared.sqrt()));
-            result.offsets.push(result.indices.len());
-        }
+    let chunks = chunks.into_iter().collect::<Result<Vec<Chunk>, _>>()?;
+    let mut rank = vec![0u32; n];
+    for (r, &i) in order.iter().enumerate() {
+        rank[i as usize] = r as u32;
     }
+    let entries_of = |i: usize| {
+        let r = rank[i] as usize;
+        let c = &chunks[r / CHUNK];
+        &c.entries[c.starts[r % CHUNK]..c.starts[r % CHUNK + 1]]
+    };
+    let mut offsets = Vec::with_capacity(n + 1);
+    offsets.push(0);
+    for i in 0..n {
+        offsets.push(offsets[i] + entries_of(i).len());
+    }
+    let total = offsets[n];
+    let mut indices = vec![0u32; total];
+    let mut distances = vec![0f64; total];
+    // Split the outputs at block boundaries (CHUNK points each) and fill the blocks in parallel.
+    let mut blocks = Vec::with_capacity(n.div_ceil(CHUNK));
+    let (mut rest_i, mut rest_d) = (&mut indices[..], &mut distances[..]);
+    for b in 0..n.div_ceil(CHUNK) {
+        let len = offsets[((b + 1) * CHUNK).min(n)] - offsets[b * CHUNK];
+        let (bi, ri) = std::mem::take(&mut rest_i).split_at_mut(len);
+        let (bd, rd) = std::mem::take(&mut rest_d).split_at_mut(len);
+        blocks.push((b, bi, bd));
+        (rest_i, rest_d) = (ri, rd);
+    }
+    blocks.into_par_iter().for_each(|(b, bi, bd)| {
+        let mut at = 0;
+        for i in b * CHUNK..((b + 1) * CHUNK).min(n) {
+            for e in entries_of(i) {
+                bi[at] = e.index;
+                bd[at] = e.distance_squared.sqrt();
+                at += 1;
+            }
+        }
+    });
     progress.finish();
-    Ok(result)
+    Ok(Neighbourhoods { offsets, indices, distances })
+}
+
+/// The results of one chunk of queries (in Morton order): the neighbours of its `j`-th query
+/// are `entries[starts[j]..starts[j + 1]]`.
+struct Chunk {
+    starts: Vec<usize>,
+    entries: Vec<Neighbour>,
 }
 
 /// The average spacing: mean distance from each point to its nearest neighbour at a non-zero
@@ -207,14 +388,15 @@ pub fn compute(
 /// [`NeighbourhoodError::KTooLarge`] when there are fewer than two distinct points.
 pub fn average_spacing(index: &dyn SpatialIndex) -> Result<f64, NeighbourhoodError> {
     let points = index.points();
-    let nearest: Vec<Option<f64>> = (0..points.len())
-        .into_par_iter()
+    let order = morton::order(points);
+    let by_rank: Vec<Option<f64>> = order
+        .par_iter()
         .with_min_len(CHUNK)
-        .map_init(Vec::new, |nb, i| {
+        .map_init(Vec::new, |nb, &i| {
             // A few neighbours suffice unless the point has many exact duplicates.
             let mut k = 4usize;
             loop {
-                index.knn(points[i], k, f64::INFINITY, Some(i as u32), nb);
+                index.knn(points[i as usize], k, f64::INFINITY, Some(i), nb);
                 if let Some(d) = nb.iter().find(|x| x.distance_squared > 0.0) {
                     return Some(d.distance_squared.sqrt());
                 }
@@ -225,6 +407,10 @@ pub fn average_spacing(index: &dyn SpatialIndex) -> Result<f64, NeighbourhoodErr
             }
         })
         .collect();
+    let mut nearest = vec![None; points.len()];
+    for (&i, d) in order.iter().zip(by_rank) {
+        nearest[i as usize] = d;
+    }
     let (sum, count) = nearest.iter().flatten().fold((0.0, 0usize), |(s, c), d| (s + d, c + 1));
     if count == 0 {
         return Err(NeighbourhoodError::KTooLarge { k: 1, points: points.len() });
