@@ -994,7 +994,7 @@ fn read_list_count(
             path,
             loc(),
             format!(
-                "list `{}` announces {n} entries ({need} bytes) but only {} bytes remain",
+                "list `{}` announces {n} entries ({need} bytes) but only {} bytes remain (truncated body or absurd count)",
                 prop.name,
                 cur.remaining()
             ),
