@@ -1,1 +1,412 @@
-//! Placeholder: being written.
+//! Normals: PCA normals, local frames, shape measures and consistent orientation
+//! (thesis §2.4.3; ALGORITHMS.md §2.2).
+//!
+//! * [`pca_normals`] — per point, the covariance of its neighbourhood **with the centre point
+//!   included** (the thesis convention; [`crate::neighbourhood`] itself excludes the centre),
+//!   recentred at the point for precision far from the origin; the normal is the eigenvector of
+//!   the smallest eigenvalue ([`crate::linalg::symmetric_eigen3`]). Also the local frame, the
+//!   surface variation `λ0/(λ0+λ1+λ2)`, the planarity `(λ1−λ0)/λ2` and a [`NormalFlag`] per point
+//!   (`TooFewNeighbours`, `Collinear` when `λ1/λ2 < 1e-6`, `Coincident`), with documented
+//!   fallback normals so every normal is a unit vector.
+//! * [`orient_mst`] — Hoppe's minimum-spanning-tree propagation per connected component, with a
+//!   deterministic outward choice per component; [`orient_towards_viewpoint`].
+//! * [`estimate_normals`] / [`estimate_normals_with_index`] — the whole stage: spatial index,
+//!   neighbourhoods, PCA and orientation, with per-stage timings.
+//!
+//! Assumptions and failure modes: PCA normals need a neighbourhood smaller than the local
+//! feature size and larger than the noise; at sharp edges the normal is a blend of the faces.
+//! Orientation is reliable on closed, densely sampled surfaces; thin sheets, sharp edges and
+//! gaps wider than the neighbourhood break it (see [`orient`]). All results are deterministic
+//! for any number of threads.
+
+pub mod orient;
+pub mod pca;
+
+pub use orient::{orient_mst, orient_towards_viewpoint, OrientationReport, ViewpointReport};
+pub use pca::{pca_normals, pca_normals_with_progress, LocalFrame, NormalFlag, PcaNormals};
+
+use std::time::Instant;
+
+use crate::graph::GraphError;
+use crate::neighbourhood::{self, Neighbourhood, NeighbourhoodError, Neighbourhoods};
+use crate::progress::Progress;
+use crate::spatial::{KdTree, SpatialError, SpatialIndex};
+use crate::types::{Point3, Vector3};
+
+/// Largest automatic orientation `k` ([`Orientation::Mst`] with `k: None`).
+pub const MAX_AUTO_ORIENTATION_K: usize = 16;
+
+/// How to orient the PCA normals.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum Orientation {
+    /// Leave the signs of the eigen solver (unoriented normals).
+    None,
+    /// Minimum-spanning-tree propagation over the symmetrized kNN graph ([`orient_mst`]).
+    Mst {
+        /// Neighbours per point in the orientation graph. `None` (the default): the
+        /// neighbourhood's `k` capped at [`MAX_AUTO_ORIENTATION_K`] (for a ball neighbourhood,
+        /// [`MAX_AUTO_ORIENTATION_K`]); a kNN neighbourhood with at least this many neighbours is
+        /// reused, otherwise a kNN query is made.
+        k: Option<usize>,
+    },
+    /// Towards a viewpoint ([`orient_towards_viewpoint`]), in the units of the coordinates.
+    Viewpoint(Point3),
+}
+
+impl Default for Orientation {
+    fn default() -> Self {
+        Orientation::Mst { k: None }
+    }
+}
+
+/// Parameters of [`estimate_normals`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct NormalParams {
+    /// Neighbourhood used for PCA. Default `Knn { k: 16 }`.
+    pub neighbourhood: Neighbourhood,
+    /// Orientation step. Default `Mst { k: None }`.
+    pub orientation: Orientation,
+}
+
+/// Wall-clock seconds spent in each step of [`estimate_normals`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct NormalsTimings {
+    /// Building the spatial index (0 for [`estimate_normals_with_index`]).
+    pub index_seconds: f64,
+    /// Neighbourhood queries (both the PCA and, if separate, the orientation graph).
+    pub neighbourhood_seconds: f64,
+    /// PCA.
+    pub pca_seconds: f64,
+    /// Orientation.
+    pub orientation_seconds: f64,
+}
+
+/// What the orientation step did.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum OrientationOutcome {
+    /// Not oriented.
+    #[default]
+    None,
+    /// Minimum-spanning-tree propagation.
+    Mst(OrientationReport),
+    /// Towards a viewpoint.
+    Viewpoint(ViewpointReport),
+}
+
+/// Result of [`estimate_normals`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct NormalsResult {
+    /// Normals (oriented as requested), frames, eigenvalues, measures and flags.
+    pub pca: PcaNormals,
+    /// The neighbourhoods used for PCA (reusable by later stages).
+    pub neighbourhoods: Neighbourhoods,
+    /// What the orientation step did.
+    pub orientation: OrientationOutcome,
+    /// Per-step timings.
+    pub timings: NormalsTimings,
+}
+
+impl NormalsResult {
+    /// The normals.
+    pub fn normals(&self) -> &[Vector3] {
+        &self.pca.normals
+    }
+}
+
+/// Why normals could not be estimated or oriented.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum NormalsError {
+    /// Fewer points than a neighbourhood needs (`k + 1` for kNN, 3 otherwise).
+    #[error("{points} points are too few for neighbourhoods of k = {k} (need at least {})", k + 1)]
+    TooFewPoints {
+        /// Number of points.
+        points: usize,
+        /// Neighbours per point required.
+        k: usize,
+    },
+    /// All points are identical: there is no surface.
+    #[error("all {points} points are identical")]
+    AllIdentical {
+        /// Number of points.
+        points: usize,
+    },
+    /// No neighbourhood spans a plane (all are collinear, coincident or too small).
+    #[error("no neighbourhood spans a plane ({collinear} collinear, {other} coincident or too small)")]
+    AllCollinear {
+        /// Points flagged collinear.
+        collinear: usize,
+        /// Points flagged coincident or with too few neighbours.
+        other: usize,
+    },
+    /// A point has a NaN or infinite coordinate.
+    #[error("point {point} has a non-finite coordinate")]
+    NonFinite {
+        /// Index of the point (`points.len()` for a viewpoint).
+        point: usize,
+    },
+    /// A normal has a NaN or infinite component.
+    #[error("normal {point} has a non-finite component")]
+    NonFiniteNormal {
+        /// Index of the point.
+        point: usize,
+    },
+    /// The neighbourhoods do not have one entry per point.
+    #[error("{neighbourhoods} neighbourhoods given for {points} points")]
+    NeighbourhoodMismatch {
+        /// Number of points.
+        points: usize,
+        /// Number of neighbourhoods.
+        neighbourhoods: usize,
+    },
+    /// The normals do not have one entry per point.
+    #[error("{normals} normals given for {points} points")]
+    NormalsMismatch {
+        /// Number of points.
+        points: usize,
+        /// Number of normals.
+        normals: usize,
+    },
+    /// A neighbourhood names a point that does not exist.
+    #[error("point {point} has neighbour {neighbour}, which is out of range")]
+    NeighbourOutOfRange {
+        /// The centre point.
+        point: usize,
+        /// The bad neighbour index.
+        neighbour: usize,
+    },
+    /// Invalid parameters (e.g. an orientation `k` of 0).
+    #[error("invalid parameter: {0}")]
+    InvalidParameter(String),
+    /// The spatial index could not be built.
+    #[error(transparent)]
+    Spatial(#[from] SpatialError),
+    /// The neighbourhoods could not be computed.
+    #[error(transparent)]
+    Neighbourhood(#[from] NeighbourhoodError),
+    /// The orientation graph could not be built.
+    #[error(transparent)]
+    Graph(#[from] GraphError),
+    /// Cancelled through the progress callback.
+    #[error("cancelled")]
+    Cancelled,
+}
+
+/// Estimates (and orients) normals of `points`: builds a [`KdTree`], then runs
+/// [`estimate_normals_with_index`].
+///
+/// # Errors
+/// See [`estimate_normals_with_index`].
+///
+/// # Example
+/// ```
+/// use pointweave::normals::{estimate_normals, NormalParams};
+/// use pointweave::progress::NoProgress;
+/// use pointweave::Point3;
+///
+/// // 400 points on the unit sphere (a Fibonacci lattice).
+/// let n = 400;
+/// let points: Vec<Point3> = (0..n)
+///     .map(|i| {
+///         let z = 1.0 - (2 * i + 1) as f64 / n as f64;
+///         let r = (1.0 - z * z).sqrt();
+///         let phi = i as f64 * 2.399963229728653;
+///         Point3::new(r * phi.cos(), r * phi.sin(), z)
+///     })
+///     .collect();
+/// let result = estimate_normals(&points, &NormalParams::default(), &NoProgress).unwrap();
+/// assert!(points.iter().zip(result.normals()).all(|(p, n)| p.dot(*n) > 0.95));
+/// ```
+pub fn estimate_normals(
+    points: &[Point3],
+    params: &NormalParams,
+    progress: &dyn Progress,
+) -> Result<NormalsResult, NormalsError> {
+    check_input(points, params)?;
+    let t = Instant::now();
+    let tree = KdTree::new(points)?;
+    let index_seconds = t.elapsed().as_secs_f64();
+    let mut result = estimate_normals_with_index(&tree, params, progress)?;
+    result.timings.index_seconds = index_seconds;
+    Ok(result)
+}
+
+fn check_input(points: &[Point3], params: &NormalParams) -> Result<(), NormalsError> {
+    if let Some(point) = crate::types::first_non_finite(points) {
+        return Err(NormalsError::NonFinite { point });
+    }
+    let k = match params.neighbourhood {
+        Neighbourhood::Knn { k } | Neighbourhood::Hybrid { k, .. } => k,
+        Neighbourhood::Ball { .. } => MIN_BALL_POINTS - 1,
+    };
+    if k == 0 {
+        return Err(NeighbourhoodError::ZeroK.into());
+    }
+    if points.len() <= k.max(MIN_BALL_POINTS - 1) {
+        return Err(NormalsError::TooFewPoints { points: points.len(), k: k.max(MIN_BALL_POINTS - 1) });
+    }
+    if points.iter().all(|p| *p == points[0]) {
+        return Err(NormalsError::AllIdentical { points: points.len() });
+    }
+    if let Orientation::Mst { k: Some(0) } = params.orientation {
+        return Err(NormalsError::InvalidParameter("orientation k must be at least 1".into()));
+    }
+    Ok(())
+}
+
+/// Fewest points for any neighbourhood to span a plane.
+const MIN_BALL_POINTS: usize = 3;
+
+/// The first `k` neighbours of every point (neighbourhoods are sorted by distance).
+fn truncated(nb: &Neighbourhoods, k: usize) -> Neighbourhoods {
+    let mut out = Neighbourhoods {
+        offsets: Vec::with_capacity(nb.offsets.len()),
+        indices: Vec::with_capacity(nb.len() * k),
+        distances: Vec::with_capacity(nb.len() * k),
+    };
+    out.offsets.push(0);
+    for i in 0..nb.len() {
+        let (idx, dist) = (nb.of(i), nb.distances_of(i));
+        let m = idx.len().min(k);
+        out.indices.extend_from_slice(&idx[..m]);
+        out.distances.extend_from_slice(&dist[..m]);
+        out.offsets.push(out.indices.len());
+    }
+    out
+}
+
+/// Estimates (and orients) normals of the points of `index`: neighbourhoods
+/// (`params.neighbourhood`), [`pca_normals`], then the orientation of `params.orientation`.
+/// Frames are updated after orientation (`tangent2 = normal × tangent1`).
+///
+/// # Errors
+/// [`NormalsError::NonFinite`], [`NormalsError::TooFewPoints`] (fewer than `k + 1` points),
+/// [`NormalsError::AllIdentical`], [`NormalsError::AllCollinear`] (no point got a plane),
+/// [`NormalsError::InvalidParameter`], [`NormalsError::Neighbourhood`] (e.g. a bad radius),
+/// [`NormalsError::Cancelled`].
+pub fn estimate_normals_with_index(
+    index: &dyn SpatialIndex,
+    params: &NormalParams,
+    progress: &dyn Progress,
+) -> Result<NormalsResult, NormalsError> {
+    let points = index.points();
+    check_input(points, params)?;
+    let mut timings = NormalsTimings::default();
+    let t = Instant::now();
+    let neighbourhoods = neighbourhood::compute(index, params.neighbourhood, progress).map_err(|e| match e {
+        NeighbourhoodError::Cancelled => NormalsError::Cancelled,
+        e => e.into(),
+    })?;
+    timings.neighbourhood_seconds = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let mut pca = pca_normals_with_progress(points, &neighbourhoods, progress)?;
+    timings.pca_seconds = t.elapsed().as_secs_f64();
+    let [ok, too_few, collinear, coincident] = pca.flag_counts();
+    if ok == 0 {
+        return Err(NormalsError::AllCollinear { collinear, other: too_few + coincident });
+    }
+
+    let orientation = match params.orientation {
+        Orientation::None => OrientationOutcome::None,
+        Orientation::Viewpoint(v) => {
+            let t = Instant::now();
+            let r = orient_towards_viewpoint(points, &mut pca.normals, v)?;
+            timings.orientation_seconds = t.elapsed().as_secs_f64();
+            OrientationOutcome::Viewpoint(r)
+        }
+        Orientation::Mst { k } => {
+            let own_k = match params.neighbourhood {
+                Neighbourhood::Knn { k } => Some(k),
+                _ => None,
+            };
+            let k = k.unwrap_or_else(|| own_k.unwrap_or(MAX_AUTO_ORIENTATION_K).min(MAX_AUTO_ORIENTATION_K));
+            let k = k.min(points.len() - 1);
+            let separate;
+            let graph = match own_k {
+                Some(own) if own == k => &neighbourhoods,
+                Some(own) if own > k => {
+                    separate = truncated(&neighbourhoods, k);
+                    &separate
+                }
+                _ => {
+                    let t = Instant::now();
+                    separate =
+                        neighbourhood::compute(index, Neighbourhood::Knn { k }, progress).map_err(|e| match e {
+                            NeighbourhoodError::Cancelled => NormalsError::Cancelled,
+                            e => e.into(),
+                        })?;
+                    timings.neighbourhood_seconds += t.elapsed().as_secs_f64();
+                    &separate
+                }
+            };
+            if progress.is_cancelled() {
+                return Err(NormalsError::Cancelled);
+            }
+            let t = Instant::now();
+            progress.start("orient normals", 0);
+            let r = orient_mst(points, &mut pca.normals, graph)?;
+            progress.finish();
+            timings.orientation_seconds = t.elapsed().as_secs_f64();
+            OrientationOutcome::Mst(r)
+        }
+    };
+    if !matches!(orientation, OrientationOutcome::None) {
+        pca.refresh_frames();
+    }
+    Ok(NormalsResult { pca, neighbourhoods, orientation, timings })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::progress::{CancelFlag, NoProgress};
+
+    #[test]
+    fn input_errors() {
+        let p = NormalParams::default();
+        let few = vec![Point3::ZERO; 5];
+        assert_eq!(
+            estimate_normals(&few, &p, &NoProgress).unwrap_err(),
+            NormalsError::TooFewPoints { points: 5, k: 16 }
+        );
+        let same = vec![Point3::ONE; 40];
+        assert_eq!(estimate_normals(&same, &p, &NoProgress).unwrap_err(), NormalsError::AllIdentical { points: 40 });
+        let line: Vec<Point3> = (0..40).map(|i| Point3::new(i as f64, 0.0, 0.0)).collect();
+        assert_eq!(
+            estimate_normals(&line, &p, &NoProgress).unwrap_err(),
+            NormalsError::AllCollinear { collinear: 40, other: 0 }
+        );
+        let mut bad = line.clone();
+        bad[7].y = f64::INFINITY;
+        assert_eq!(estimate_normals(&bad, &p, &NoProgress).unwrap_err(), NormalsError::NonFinite { point: 7 });
+        let grid: Vec<Point3> = (0..100).map(|i| Point3::new((i % 10) as f64, (i / 10) as f64, 0.0)).collect();
+        let zero_k = NormalParams { orientation: Orientation::Mst { k: Some(0) }, ..p };
+        assert!(matches!(estimate_normals(&grid, &zero_k, &NoProgress), Err(NormalsError::InvalidParameter(_))));
+        let cancel = CancelFlag::default();
+        cancel.cancel();
+        assert_eq!(estimate_normals(&grid, &p, &cancel).unwrap_err(), NormalsError::Cancelled);
+    }
+
+    #[test]
+    fn truncation_and_separate_orientation_graph() {
+        let grid: Vec<Point3> = (0..100).map(|i| Point3::new((i % 10) as f64, (i / 10) as f64, 0.0)).collect();
+        for params in [
+            NormalParams { neighbourhood: Neighbourhood::Knn { k: 20 }, orientation: Orientation::Mst { k: None } },
+            NormalParams { neighbourhood: Neighbourhood::Knn { k: 8 }, orientation: Orientation::Mst { k: Some(12) } },
+            NormalParams {
+                neighbourhood: Neighbourhood::Ball { radius: neighbourhood::Length::Absolute(1.5) },
+                orientation: Orientation::Mst { k: None },
+            },
+        ] {
+            let r = estimate_normals(&grid, &params, &NoProgress).unwrap();
+            // A flat patch: the root is the largest x (and smallest index), at x = 9; its normal
+            // is ±z with n_x ≈ 0, so the side comes from the centroid rule, and all agree.
+            assert!(r.normals().iter().all(|n| n.dot(r.normals()[0]) > 0.999_999), "{params:?}");
+            let OrientationOutcome::Mst(rep) = &r.orientation else { panic!("no report") };
+            assert_eq!(rep.components, 1);
+            for (n, f) in r.pca.normals.iter().zip(&r.pca.frames) {
+                assert!((f.tangent1.cross(f.tangent2) - *n).length() < 1e-12);
+            }
+        }
+    }
+}

@@ -1,0 +1,330 @@
+//! Consistent normal orientation (Hoppe et al., *Surface reconstruction from unorganized
+//! points*, SIGGRAPH 1992, §3.3), and orientation towards a viewpoint.
+//!
+//! [`orient_mst`]:
+//!
+//! 1. Graph: the symmetrized neighbourhood graph (`{i, j}` when either is a neighbour of the
+//!    other), each edge once.
+//! 2. Weight of `{i, j}`: `1 − |n_i · n_j|` (Hoppe), plus a tangent-plane term
+//!    `TANGENT_WEIGHT · ((n_i · e)² + (n_j · e)²) / 2` with `e` the unit edge direction (see
+//!    [`TANGENT_WEIGHT`] for why).
+//! 3. The minimum spanning forest (Kruskal, deterministic `(weight, i, j)` ties,
+//!    [`crate::graph::minimum_spanning_forest`]).
+//! 4. Per tree (connected component): the root is the point of largest `x` (smallest index on
+//!    ties). Its normal is made to point to `+x` — at the extreme point in `x` of a closed
+//!    surface the outward normal is `+x`; if `|n_x| < 1e-6` (an open surface seen edge-on), away
+//!    from the component's centroid instead.
+//! 5. Breadth-first propagation from the root without recursion: a child's normal is flipped
+//!    when its dot product with its parent's (already oriented) normal is negative.
+//!
+//! Failure modes: sheets thinner than the neighbourhood radius (both sides join in one
+//! neighbourhood) and sharp edges can make a whole branch of the tree flip; open surfaces have no
+//! "outward" and get the root rule's side; flagged (degenerate) normals take an arbitrary side.
+//! Everything is sequential after the parallel weight computation and sort, and deterministic.
+
+use rayon::prelude::*;
+
+use super::NormalsError;
+use crate::graph::{minimum_spanning_forest, CsrGraph, WeightedEdge};
+use crate::neighbourhood::Neighbourhoods;
+use crate::types::{Point3, Vector3};
+
+/// Weight of the tangent-plane term of the edge weight.
+///
+/// Hoppe's `1 − |n_i · n_j|` alone cannot tell an edge along the surface from an edge *across* a
+/// thin part (from one side of an ear or a leg to the other): there the normals are parallel too,
+/// the weight is near 0, and propagating across flips the far side. Edges along a smooth surface
+/// are nearly orthogonal to both normals (`n · e ≈ 0`), edges across a thin part nearly parallel
+/// (`|n · e| ≈ 1`), so the term `((n_i · e)² + (n_j · e)²) / 2` penalises exactly the edges that
+/// propagate wrongly, and vanishes on densely sampled smooth surfaces. Measured on the models of
+/// the test suite (see `tests/normals.rs`).
+pub const TANGENT_WEIGHT: f64 = 1.0;
+
+/// What [`orient_mst`] did.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct OrientationReport {
+    /// Number of connected components of the neighbourhood graph (trees of the forest).
+    pub components: usize,
+    /// Root point of each component, in component order (components numbered by their smallest
+    /// point index).
+    pub roots: Vec<u32>,
+    /// Number of points in each component.
+    pub component_sizes: Vec<usize>,
+    /// Number of normals whose sign was changed.
+    pub flipped: usize,
+    /// Number of undirected edges of the symmetrized neighbourhood graph.
+    pub graph_edges: usize,
+    /// Number of tree edges along which the propagation decided with `|n_i · n_j| < 0.5` (more
+    /// than 60° apart: an unreliable step, typically at sharp features or thin parts).
+    pub weak_tree_edges: usize,
+}
+
+/// What [`orient_towards_viewpoint`] did.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ViewpointReport {
+    /// Number of normals whose sign was changed.
+    pub flipped: usize,
+    /// Number of points whose normal is orthogonal to the line of sight within `1e-9`
+    /// (the side chosen there is arbitrary).
+    pub tangential: usize,
+}
+
+fn check_lengths(points: &[Point3], normals: &[Vector3]) -> Result<(), NormalsError> {
+    if points.len() != normals.len() {
+        return Err(NormalsError::NormalsMismatch { points: points.len(), normals: normals.len() });
+    }
+    if let Some(point) = crate::types::first_non_finite(points) {
+        return Err(NormalsError::NonFinite { point });
+    }
+    if let Some(point) = normals.iter().position(|n| !n.is_finite()) {
+        return Err(NormalsError::NonFiniteNormal { point });
+    }
+    Ok(())
+}
+
+#[inline]
+fn edge_weight(points: &[Point3], normals: &[Vector3], i: usize, j: usize) -> f64 {
+    let (ni, nj) = (normals[i], normals[j]);
+    let parallel = 1.0 - ni.dot(nj).abs();
+    let d = points[j] - points[i];
+    let len2 = d.length_squared();
+    let tangent = if len2 > 0.0 {
+        let (a, b) = (ni.dot(d), nj.dot(d));
+        0.5 * (a * a + b * b) / len2
+    } else {
+        0.0
+    };
+    (parallel + TANGENT_WEIGHT * tangent).max(0.0)
+}
+
+/// Chunk of points per parallel task when generating edges.
+const CHUNK: usize = 4096;
+
+/// Orients `normals` consistently in place by propagation along a minimum spanning forest of the
+/// neighbourhood graph `graph` (see the module docs). Normals need not be unit length.
+///
+/// Cost: `O(E log E)` with `E ≤ n k` edges (parallel sort), then `O(n + E)` sequential.
+///
+/// # Errors
+/// [`NormalsError::NormalsMismatch`] / [`NormalsError::NeighbourhoodMismatch`] for arrays of the
+/// wrong length, [`NormalsError::NonFinite`] / [`NormalsError::NonFiniteNormal`] naming the first
+/// bad point, [`NormalsError::NeighbourOutOfRange`] for a bad neighbour index.
+///
+/// # Example
+/// ```
+/// use pointweave::neighbourhood::{compute, Neighbourhood};
+/// use pointweave::normals::orient_mst;
+/// use pointweave::progress::NoProgress;
+/// use pointweave::spatial::BruteForce;
+/// use pointweave::{Point3, Vector3};
+///
+/// // A flat grid with alternating normal signs becomes consistent.
+/// let points: Vec<Point3> = (0..36).map(|i| Point3::new((i % 6) as f64, (i / 6) as f64, 0.0)).collect();
+/// let mut normals: Vec<Vector3> = (0..36).map(|i| if i % 2 == 0 { Vector3::Z } else { -Vector3::Z }).collect();
+/// let index = BruteForce::new(&points).unwrap();
+/// let nb = compute(&index, Neighbourhood::Knn { k: 6 }, &NoProgress).unwrap();
+/// let report = orient_mst(&points, &mut normals, &nb).unwrap();
+/// assert_eq!(report.components, 1);
+/// assert!(normals.iter().all(|n| *n == normals[0]));
+/// ```
+pub fn orient_mst(
+    points: &[Point3],
+    normals: &mut [Vector3],
+    graph: &Neighbourhoods,
+) -> Result<OrientationReport, NormalsError> {
+    check_lengths(points, normals)?;
+    let n = points.len();
+    if graph.len() != n {
+        return Err(NormalsError::NeighbourhoodMismatch { points: n, neighbourhoods: graph.len() });
+    }
+    if let Some(pos) = graph.indices.par_iter().position_first(|&j| j as usize >= n) {
+        let point = graph.offsets.partition_point(|&o| o <= pos) - 1;
+        return Err(NormalsError::NeighbourOutOfRange { point, neighbour: graph.indices[pos] as usize });
+    }
+    if n == 0 {
+        return Ok(OrientationReport::default());
+    }
+    let normals_ro: &[Vector3] = normals;
+    // Each undirected edge once: from i's list when i < j, or when j < i and i is not in j's
+    // list (so it will not be produced from there).
+    let chunks: Vec<Vec<WeightedEdge>> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut out = Vec::new();
+            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                for &j in graph.of(i) {
+                    let ju = j as usize;
+                    if ju == i || (ju < i && graph.of(ju).contains(&(i as u32))) {
+                        continue;
+                    }
+                    let (a, b) = if i < ju { (i, ju) } else { (ju, i) };
+                    out.push(WeightedEdge { i: a as u32, j: b as u32, weight: edge_weight(points, normals_ro, a, b) });
+                }
+            }
+            out
+        })
+        .collect();
+    let mut edges = Vec::with_capacity(chunks.iter().map(Vec::len).sum());
+    for c in chunks {
+        edges.extend(c);
+    }
+    let graph_edges = edges.len();
+    let forest = minimum_spanning_forest(n, &edges)?;
+    drop(edges);
+    let tree_pairs: Vec<[u32; 2]> = forest.edges.iter().map(|e| [e.i, e.j]).collect();
+    let tree = CsrGraph::from_edges(n, &tree_pairs)?;
+
+    // Roots (largest x, smallest index on ties) and centroids per component, in point order.
+    let components = forest.components;
+    let mut roots = vec![u32::MAX; components];
+    let mut sizes = vec![0usize; components];
+    let mut sums = vec![Vector3::ZERO; components];
+    let origin = points[0];
+    for (i, p) in points.iter().enumerate() {
+        let c = forest.labels[i] as usize;
+        sizes[c] += 1;
+        sums[c] += *p - origin;
+        let r = roots[c];
+        if r == u32::MAX || p.x > points[r as usize].x {
+            roots[c] = i as u32;
+        }
+    }
+
+    let mut flipped = 0usize;
+    let mut weak_tree_edges = 0usize;
+    let mut visited = vec![false; n];
+    let mut queue: Vec<u32> = Vec::new();
+    for c in 0..components {
+        let root = roots[c] as usize;
+        let centroid = origin + sums[c] / sizes[c] as f64;
+        let nr = normals[root];
+        let side = if nr.x.abs() >= 1e-6 * nr.length() { nr.x } else { nr.dot(points[root] - centroid) };
+        if side < 0.0 {
+            normals[root] = -nr;
+            flipped += 1;
+        }
+        visited[root] = true;
+        queue.clear();
+        queue.push(root as u32);
+        let mut head = 0;
+        while head < queue.len() {
+            let v = queue[head] as usize;
+            head += 1;
+            let nv = normals[v];
+            for &w in tree.neighbours(v) {
+                let w = w as usize;
+                if visited[w] {
+                    continue;
+                }
+                visited[w] = true;
+                let d = nv.dot(normals[w]);
+                let scale = (nv.length() * normals[w].length()).max(f64::MIN_POSITIVE);
+                if d.abs() < 0.5 * scale {
+                    weak_tree_edges += 1;
+                }
+                if d < 0.0 {
+                    normals[w] = -normals[w];
+                    flipped += 1;
+                }
+                queue.push(w as u32);
+            }
+        }
+    }
+    Ok(OrientationReport { components, roots, component_sizes: sizes, flipped, graph_edges, weak_tree_edges })
+}
+
+/// Flips every normal that points away from `viewpoint`, so that `n_i · (viewpoint − p_i) ≥ 0`
+/// (e.g. towards the scanner position of a single scan).
+///
+/// # Errors
+/// [`NormalsError::NormalsMismatch`], [`NormalsError::NonFinite`] (a point, or the viewpoint
+/// reported as point `points.len()`), [`NormalsError::NonFiniteNormal`].
+///
+/// # Example
+/// ```
+/// use pointweave::normals::orient_towards_viewpoint;
+/// use pointweave::{Point3, Vector3};
+/// let points = [Point3::ZERO, Point3::X];
+/// let mut normals = [Vector3::Z, -Vector3::Z];
+/// let r = orient_towards_viewpoint(&points, &mut normals, Point3::new(0.0, 0.0, 10.0)).unwrap();
+/// assert_eq!((r.flipped, normals[1]), (1, Vector3::Z));
+/// ```
+pub fn orient_towards_viewpoint(
+    points: &[Point3],
+    normals: &mut [Vector3],
+    viewpoint: Point3,
+) -> Result<ViewpointReport, NormalsError> {
+    check_lengths(points, normals)?;
+    if !viewpoint.is_finite() {
+        return Err(NormalsError::NonFinite { point: points.len() });
+    }
+    let (flipped, tangential) = normals
+        .par_iter_mut()
+        .zip(points.par_iter())
+        .map(|(n, p)| {
+            let view = viewpoint - *p;
+            let d = n.dot(view);
+            let tangential = d.abs() <= 1e-9 * n.length() * view.length();
+            if d < 0.0 {
+                *n = -*n;
+                (1usize, tangential as usize)
+            } else {
+                (0, tangential as usize)
+            }
+        })
+        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    Ok(ViewpointReport { flipped, tangential })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::neighbourhood::{compute, Neighbourhood};
+    use crate::progress::NoProgress;
+    use crate::spatial::BruteForce;
+
+    #[test]
+    fn two_separate_patches_are_two_components_each_oriented_to_plus_x() {
+        // Two parallel vertical walls x = 0 and x = 100, normals ±x scrambled.
+        let mut points = Vec::new();
+        for wall in [0.0, 100.0] {
+            for i in 0..25 {
+                points.push(Point3::new(wall, (i % 5) as f64, (i / 5) as f64));
+            }
+        }
+        let mut normals: Vec<Vector3> =
+            (0..50).map(|i| if (i * 7) % 3 == 0 { Vector3::X } else { Vector3::NEG_X }).collect();
+        let index = BruteForce::new(&points).unwrap();
+        let nb = compute(&index, Neighbourhood::Knn { k: 4 }, &NoProgress).unwrap();
+        let r = orient_mst(&points, &mut normals, &nb).unwrap();
+        assert_eq!(r.components, 2);
+        assert_eq!(r.component_sizes, vec![25, 25]);
+        assert!(normals.iter().all(|n| *n == Vector3::X));
+        // Roots: largest x, smallest index on ties.
+        assert_eq!(r.roots, vec![0, 25]);
+    }
+
+    #[test]
+    fn viewpoint_and_errors() {
+        let points = [Point3::ZERO, Point3::X, Point3::Y];
+        let mut normals = [Vector3::X, Vector3::Z, -Vector3::Z];
+        let r = orient_towards_viewpoint(&points, &mut normals, Point3::new(0.0, 0.0, -1.0)).unwrap();
+        assert_eq!(r, ViewpointReport { flipped: 1, tangential: 1 });
+        assert_eq!(normals[1], -Vector3::Z);
+        let mut short = [Vector3::Z];
+        assert!(matches!(
+            orient_towards_viewpoint(&points, &mut short, Point3::ZERO),
+            Err(NormalsError::NormalsMismatch { points: 3, normals: 1 })
+        ));
+        let mut bad = [Vector3::Z, Vector3::new(f64::NAN, 0.0, 0.0), Vector3::Z];
+        assert!(matches!(
+            orient_towards_viewpoint(&points, &mut bad, Point3::ZERO),
+            Err(NormalsError::NonFiniteNormal { point: 1 })
+        ));
+        let nb = Neighbourhoods { offsets: vec![0, 1, 1, 1], indices: vec![5], distances: vec![1.0] };
+        assert!(matches!(
+            orient_mst(&points, &mut normals, &nb),
+            Err(NormalsError::NeighbourOutOfRange { point: 0, neighbour: 5 })
+        ));
+    }
+}

@@ -1,0 +1,353 @@
+//! PCA normals, local frames and shape measures of neighbourhoods (thesis §2.4.3).
+//!
+//! For point `p_i` with neighbours `N_i` (which exclude `p_i`, see [`crate::neighbourhood`]), the
+//! covariance is taken over `N_i ∪ {p_i}` — the thesis convention that a point belongs to its own
+//! neighbourhood — so `m = |N_i| + 1` points:
+//!
+//! ```text
+//! c = (1/m) Σ q_j,   C = (1/m) Σ (q_j − c)(q_j − c)ᵀ,   q_j = p_j − p_i
+//! ```
+//!
+//! Coordinates are taken relative to `p_i` before anything is summed, so a cloud far from the
+//! origin (UTM coordinates, 1e6 offsets) is as accurate as one at the origin. The eigenvalues
+//! `λ0 ≤ λ1 ≤ λ2` of `C` are variances (units: length²). The normal is the eigenvector of `λ0`;
+//! it is **unoriented** (its sign is that of the eigen solver, see
+//! [`crate::linalg::symmetric_eigen3`]).
+
+use rayon::prelude::*;
+
+use super::NormalsError;
+use crate::linalg::symmetric_eigen3;
+use crate::neighbourhood::Neighbourhoods;
+use crate::progress::Progress;
+use crate::types::{Point3, Vector3};
+
+/// Below this ratio `λ1 / λ2` a neighbourhood is [`NormalFlag::Collinear`] (ALGORITHMS.md §2.2).
+pub const COLLINEAR_RATIO: f64 = 1e-6;
+
+/// Fewest neighbours (centre not counted) from which a plane is fitted.
+pub const MIN_NEIGHBOURS: usize = 2;
+
+/// A neighbourhood whose spread `√λ2` is at most this fraction of the centre's largest absolute
+/// coordinate (or exactly zero) is [`NormalFlag::Coincident`]: its points differ only by rounding.
+pub const COINCIDENT_RELATIVE: f64 = 1e-12;
+
+/// Quality of one point's PCA normal.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum NormalFlag {
+    /// A plane was fitted; the normal, frame and measures are meaningful.
+    Ok,
+    /// Fewer than [`MIN_NEIGHBOURS`] neighbours. With one distinct neighbour the fallback of
+    /// [`NormalFlag::Collinear`] is used along the line to it, otherwise that of
+    /// [`NormalFlag::Coincident`].
+    TooFewNeighbours,
+    /// The neighbourhood lies on a line (`λ1/λ2 <` [`COLLINEAR_RATIO`]): only the line direction
+    /// is known. Fallback: `tangent1` = the line direction, normal = the unit vector orthogonal to
+    /// it nearest the coordinate axis least aligned with it (a deterministic choice, not a
+    /// surface normal).
+    Collinear,
+    /// All points of the neighbourhood coincide (see [`COINCIDENT_RELATIVE`]). Fallback:
+    /// normal `+z`, frame `(+x, +y)`.
+    Coincident,
+}
+
+/// An orthonormal tangent frame: `(tangent1, tangent2, normal)` is right-handed, i.e.
+/// `tangent2 = normal × tangent1`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocalFrame {
+    /// Principal direction: eigenvector of the largest eigenvalue `λ2`.
+    pub tangent1: Vector3,
+    /// Second tangent, `normal × tangent1` (the eigenvector of `λ1` up to sign).
+    pub tangent2: Vector3,
+}
+
+/// PCA normals and per-point measures, one entry per point in every array.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PcaNormals {
+    /// Unit normals (unoriented as computed here; oriented in place by the orientation step).
+    /// Always unit length, also for flagged points (see [`NormalFlag`] for the fallbacks).
+    pub normals: Vec<Vector3>,
+    /// Local tangent frames, consistent with `normals` (see [`LocalFrame`]).
+    pub frames: Vec<LocalFrame>,
+    /// Covariance eigenvalues `[λ0, λ1, λ2]` ascending, in length² (variances, i.e. divided by
+    /// the number of points of the neighbourhood, centre included); negatives from rounding are
+    /// clamped to 0. Zero for a point without neighbours.
+    pub eigenvalues: Vec<[f64; 3]>,
+    /// Surface variation (curvature measure, Pauly et al.) `λ0 / (λ0 + λ1 + λ2)` ∈ `[0, 1/3]`:
+    /// 0 on a plane, 1/3 for isotropic scatter; 0 when all eigenvalues are 0.
+    pub surface_variation: Vec<f64>,
+    /// Planarity `(λ1 − λ0) / λ2` ∈ `[0, 1]`: 1 for an isotropic disc, 0 for a line or a ball;
+    /// 0 when `λ2 = 0`.
+    pub planarity: Vec<f64>,
+    /// Quality flag of each normal.
+    pub flags: Vec<NormalFlag>,
+}
+
+impl PcaNormals {
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.normals.len()
+    }
+
+    /// Whether there are no points.
+    pub fn is_empty(&self) -> bool {
+        self.normals.is_empty()
+    }
+
+    /// Number of points with each flag, in the order `[Ok, TooFewNeighbours, Collinear,
+    /// Coincident]`.
+    pub fn flag_counts(&self) -> [usize; 4] {
+        let mut c = [0; 4];
+        for f in &self.flags {
+            c[*f as usize] += 1;
+        }
+        c
+    }
+
+    /// Recomputes `tangent2 = normal × tangent1` for every point (after normals were flipped).
+    pub fn refresh_frames(&mut self) {
+        self.frames.par_iter_mut().zip(self.normals.par_iter()).for_each(|(f, n)| f.tangent2 = n.cross(f.tangent1));
+    }
+}
+
+/// Result for one point.
+#[derive(Clone, Copy)]
+struct PointPca {
+    normal: Vector3,
+    tangent1: Vector3,
+    eigenvalues: [f64; 3],
+    flag: NormalFlag,
+}
+
+/// The unit vector orthogonal to the unit vector `t` nearest the coordinate axis least aligned
+/// with `t` (first axis on ties).
+fn orthogonal_to(t: Vector3) -> Vector3 {
+    let a = t.abs();
+    let axis = if a.x <= a.y && a.x <= a.z {
+        Vector3::X
+    } else if a.y <= a.z {
+        Vector3::Y
+    } else {
+        Vector3::Z
+    };
+    (axis - t * t.dot(axis)).normalize()
+}
+
+fn line_fallback(direction: Vector3, eigenvalues: [f64; 3], flag: NormalFlag) -> PointPca {
+    PointPca { normal: orthogonal_to(direction), tangent1: direction, eigenvalues, flag }
+}
+
+fn coincident_fallback(eigenvalues: [f64; 3], flag: NormalFlag) -> PointPca {
+    PointPca { normal: Vector3::Z, tangent1: Vector3::X, eigenvalues, flag }
+}
+
+fn point_pca(points: &[Point3], i: usize, neighbours: &[u32]) -> PointPca {
+    let centre = points[i];
+    let m = (neighbours.len() + 1) as f64;
+    let mut sum = Vector3::ZERO;
+    for &j in neighbours {
+        sum += points[j as usize] - centre;
+    }
+    let mean = sum / m;
+    // The centre contributes q = 0, i.e. (0 − mean)(0 − mean)ᵀ.
+    let (mut c00, mut c01, mut c02, mut c11, mut c12, mut c22) =
+        (mean.x * mean.x, mean.x * mean.y, mean.x * mean.z, mean.y * mean.y, mean.y * mean.z, mean.z * mean.z);
+    for &j in neighbours {
+        let d = points[j as usize] - centre - mean;
+        c00 += d.x * d.x;
+        c01 += d.x * d.y;
+        c02 += d.x * d.z;
+        c11 += d.y * d.y;
+        c12 += d.y * d.z;
+        c22 += d.z * d.z;
+    }
+    let inv = 1.0 / m;
+    let cov = [[c00 * inv, c01 * inv, c02 * inv], [c01 * inv, c11 * inv, c12 * inv], [c02 * inv, c12 * inv, c22 * inv]];
+    let eig = symmetric_eigen3(cov);
+    let values = eig.values.map(|v| v.max(0.0));
+    let coord = centre.abs().max_element();
+    let coincident = values[2] == 0.0 || values[2].sqrt() <= COINCIDENT_RELATIVE * coord;
+    if neighbours.len() < MIN_NEIGHBOURS {
+        // Zero or one neighbour: a line to a distinct neighbour, otherwise nothing.
+        if !coincident {
+            return line_fallback(eig.vectors[2], values, NormalFlag::TooFewNeighbours);
+        }
+        return coincident_fallback(values, NormalFlag::TooFewNeighbours);
+    }
+    if coincident {
+        return coincident_fallback(values, NormalFlag::Coincident);
+    }
+    if values[1] < COLLINEAR_RATIO * values[2] {
+        return line_fallback(eig.vectors[2], values, NormalFlag::Collinear);
+    }
+    PointPca { normal: eig.vectors[0], tangent1: eig.vectors[2], eigenvalues: values, flag: NormalFlag::Ok }
+}
+
+/// Points per parallel chunk (progress and cancellation granularity).
+const CHUNK: usize = 4096;
+
+/// PCA normals of every point from its neighbourhood (see the module docs for the conventions).
+///
+/// Runs in parallel; each point is computed independently, so the result is bitwise identical
+/// for any number of threads. Cost: `O(n k)`.
+///
+/// # Errors
+/// [`NormalsError::NeighbourhoodMismatch`] if `neighbourhoods` does not have one entry per point,
+/// [`NormalsError::NeighbourOutOfRange`] for a neighbour index `≥ points.len()`,
+/// [`NormalsError::NonFinite`] for a point with a NaN or infinite coordinate.
+///
+/// # Example
+/// ```
+/// use pointweave::neighbourhood::{compute, Neighbourhood};
+/// use pointweave::normals::{pca_normals, NormalFlag};
+/// use pointweave::progress::NoProgress;
+/// use pointweave::spatial::BruteForce;
+/// use pointweave::Point3;
+///
+/// let points: Vec<Point3> = (0..25).map(|i| Point3::new((i % 5) as f64, (i / 5) as f64, 2.0)).collect();
+/// let index = BruteForce::new(&points).unwrap();
+/// let nb = compute(&index, Neighbourhood::Knn { k: 8 }, &NoProgress).unwrap();
+/// let pca = pca_normals(&points, &nb).unwrap();
+/// assert!(pca.flags.iter().all(|f| *f == NormalFlag::Ok));
+/// assert!(pca.normals.iter().all(|n| (n.z.abs() - 1.0).abs() < 1e-12));
+/// ```
+pub fn pca_normals(points: &[Point3], neighbourhoods: &Neighbourhoods) -> Result<PcaNormals, NormalsError> {
+    pca_normals_with_progress(points, neighbourhoods, &crate::progress::NoProgress)
+}
+
+/// [`pca_normals`] reporting progress (stage `"pca normals"`) and honouring cancellation.
+///
+/// # Errors
+/// As [`pca_normals`], plus [`NormalsError::Cancelled`].
+pub fn pca_normals_with_progress(
+    points: &[Point3],
+    neighbourhoods: &Neighbourhoods,
+    progress: &dyn Progress,
+) -> Result<PcaNormals, NormalsError> {
+    let n = points.len();
+    if neighbourhoods.len() != n {
+        return Err(NormalsError::NeighbourhoodMismatch { points: n, neighbourhoods: neighbourhoods.len() });
+    }
+    if let Some(point) = crate::types::first_non_finite(points) {
+        return Err(NormalsError::NonFinite { point });
+    }
+    if let Some(pos) = neighbourhoods.indices.par_iter().position_first(|&j| j as usize >= n) {
+        let point = neighbourhoods.offsets.partition_point(|&o| o <= pos) - 1;
+        return Err(NormalsError::NeighbourOutOfRange { point, neighbour: neighbourhoods.indices[pos] as usize });
+    }
+    progress.start("pca normals", n as u64);
+    let chunks: Vec<Result<Vec<PointPca>, NormalsError>> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            if progress.is_cancelled() {
+                return Err(NormalsError::Cancelled);
+            }
+            let range = c * CHUNK..((c + 1) * CHUNK).min(n);
+            let out: Vec<PointPca> = range.map(|i| point_pca(points, i, neighbourhoods.of(i))).collect();
+            progress.advance(out.len() as u64);
+            Ok(out)
+        })
+        .collect();
+    let mut result = PcaNormals {
+        normals: Vec::with_capacity(n),
+        frames: Vec::with_capacity(n),
+        eigenvalues: Vec::with_capacity(n),
+        surface_variation: Vec::with_capacity(n),
+        planarity: Vec::with_capacity(n),
+        flags: Vec::with_capacity(n),
+    };
+    for chunk in chunks {
+        for p in chunk? {
+            let [l0, l1, l2] = p.eigenvalues;
+            let sum = l0 + l1 + l2;
+            result.normals.push(p.normal);
+            result.frames.push(LocalFrame { tangent1: p.tangent1, tangent2: p.normal.cross(p.tangent1) });
+            result.eigenvalues.push(p.eigenvalues);
+            result.surface_variation.push(if sum > 0.0 { l0 / sum } else { 0.0 });
+            result.planarity.push(if l2 > 0.0 { (l1 - l0) / l2 } else { 0.0 });
+            result.flags.push(p.flag);
+        }
+    }
+    progress.finish();
+    Ok(result)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn nb_all(n: usize) -> Neighbourhoods {
+        let mut nb = Neighbourhoods { offsets: vec![0], indices: vec![], distances: vec![] };
+        for i in 0..n {
+            for j in 0..n {
+                if i != j {
+                    nb.indices.push(j as u32);
+                    nb.distances.push(0.0);
+                }
+            }
+            nb.offsets.push(nb.indices.len());
+        }
+        nb
+    }
+
+    #[test]
+    fn tilted_square_and_frames() {
+        let n = Vector3::new(1.0, 2.0, 2.0) / 3.0;
+        let t = orthogonal_to(n);
+        let s = n.cross(t);
+        let pts: Vec<Point3> =
+            [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (0.5, 0.3)].iter().map(|(a, b)| t * *a + s * *b).collect();
+        let pca = pca_normals(&pts, &nb_all(5)).unwrap();
+        for i in 0..5 {
+            assert_eq!(pca.flags[i], NormalFlag::Ok);
+            assert!(1.0 - pca.normals[i].dot(n).abs() < 1e-14);
+            let f = pca.frames[i];
+            assert!((f.tangent1.cross(f.tangent2) - pca.normals[i]).length() < 1e-14);
+            assert!(pca.surface_variation[i] < 1e-15);
+            assert!(pca.planarity[i] > 0.0 && pca.planarity[i] <= 1.0);
+        }
+    }
+
+    #[test]
+    fn degenerate_flags_and_fallbacks() {
+        // Collinear.
+        let line: Vec<Point3> = (0..4).map(|i| Point3::new(i as f64, 2.0 * i as f64, 0.0)).collect();
+        let pca = pca_normals(&line, &nb_all(4)).unwrap();
+        let dir = Vector3::new(1.0, 2.0, 0.0).normalize();
+        for i in 0..4 {
+            assert_eq!(pca.flags[i], NormalFlag::Collinear);
+            assert!(pca.normals[i].dot(dir).abs() < 1e-12);
+            assert!((pca.normals[i].length() - 1.0).abs() < 1e-12);
+            assert!((pca.normals[i] - Vector3::Z).length() < 1e-12, "nearest the z axis: {:?}", pca.normals[i]);
+        }
+        // Coincident.
+        let same = vec![Point3::new(1.0, 1.0, 1.0); 3];
+        let pca = pca_normals(&same, &nb_all(3)).unwrap();
+        assert!(pca.flags.iter().all(|f| *f == NormalFlag::Coincident));
+        assert!(pca.normals.iter().all(|n| *n == Vector3::Z));
+        // Too few neighbours.
+        let two = vec![Point3::ZERO, Point3::X];
+        let pca = pca_normals(&two, &nb_all(2)).unwrap();
+        assert_eq!(pca.flags, vec![NormalFlag::TooFewNeighbours; 2]);
+        assert!(pca.normals[0].dot(Vector3::X).abs() < 1e-15);
+        let one = vec![Point3::ZERO];
+        let pca = pca_normals(&one, &nb_all(1)).unwrap();
+        assert_eq!(pca.flags, vec![NormalFlag::TooFewNeighbours]);
+        assert_eq!(pca.eigenvalues, vec![[0.0; 3]]);
+        assert_eq!(pca.flag_counts(), [0, 1, 0, 0]);
+    }
+
+    #[test]
+    fn input_errors_name_the_point() {
+        let pts = vec![Point3::ZERO, Point3::X, Point3::Y];
+        let mut nb = nb_all(3);
+        assert!(matches!(
+            pca_normals(&pts[..2], &nb),
+            Err(NormalsError::NeighbourhoodMismatch { points: 2, neighbourhoods: 3 })
+        ));
+        nb.indices[3] = 9; // point 1's second neighbour
+        assert!(matches!(pca_normals(&pts, &nb), Err(NormalsError::NeighbourOutOfRange { point: 1, neighbour: 9 })));
+        let bad = vec![Point3::ZERO, Point3::new(0.0, f64::NAN, 0.0), Point3::Y];
+        assert!(matches!(pca_normals(&bad, &nb_all(3)), Err(NormalsError::NonFinite { point: 1 })));
+    }
+}
