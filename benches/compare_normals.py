@@ -174,24 +174,36 @@ def flatten_timings(t, prefix=""):
     return out
 
 
+def seconds_of(t):
+    """Flattened timings in seconds (keys ending in `ms`/`_ms` are converted)."""
+    flat = flatten_timings(t)
+    out = {k: v for k, v in flat.items() if not k.endswith("ms")}
+    out.update({k[:-3] + "_s" if k.endswith("_ms") else k[:-2] + "s": v / 1000
+                for k, v in flat.items() if k.endswith("ms")})
+    return out
+
+
 def ours_core(report, wall):
     """Core, estimate and orientation seconds from pointweave's --json report.
 
-    Stages whose name mentions read/write/load/save/io/total/wall are not core; a stage whose
-    name mentions `orient` is the orientation, all other core stages are the estimate (including
-    the neighbourhoods). Without a timings object: the process wall time, labelled as such."""
-    timings = flatten_timings((report or {}).get("timings"))
-    seconds = {k: v for k, v in timings.items() if not k.endswith(("_ms", "ms"))}
-    seconds.update({k[:-3] + "_s": v / 1000 for k, v in timings.items() if k.endswith("_ms")})
-    core = {k: v for k, v in seconds.items() if not NON_CORE.search(k)}
-    if not core:
+    `timings` holds the CLI's stages (read, normals, write): every stage whose name mentions
+    read/write/load/save/io/total/wall is not core, the rest is the core time. The orientation
+    time is the sum of the stages whose name mentions `orient` in `stage_timings` (the library's
+    own breakdown) or, failing that, in `timings`; estimate = core - orientation. Without a
+    timings object: the process wall time, labelled as such."""
+    top = seconds_of((report or {}).get("timings"))
+    stages = seconds_of((report or {}).get("stage_timings"))
+    core_stages = {k: v for k, v in top.items() if not NON_CORE.search(k)}
+    if not core_stages:
         return {"core_s": wall, "estimate_s": wall, "orient_s": None, "timing_source": "process wall time",
-                "stages": seconds}
-    orient = sum(v for k, v in core.items() if "orient" in k.lower())
-    estimate = sum(v for k, v in core.items() if "orient" not in k.lower())
-    has_orient = any("orient" in k.lower() for k in core)
-    return {"core_s": orient + estimate, "estimate_s": estimate, "orient_s": orient if has_orient else None,
-            "timing_source": "--json timings", "stages": seconds}
+                "timings": top, "stage_timings": stages}
+    core = sum(core_stages.values())
+    orient_keys = [k for k in stages if "orient" in k.lower()] or [k for k in core_stages if "orient" in k.lower()]
+    src = stages if any("orient" in k.lower() for k in stages) else core_stages
+    orient = sum(src[k] for k in orient_keys) if orient_keys else None
+    return {"core_s": core, "estimate_s": core - (orient or 0.0), "orient_s": orient,
+            "timing_source": "--json timings" + (" + stage_timings" if stages else ""),
+            "timings": top, "stage_timings": stages}
 
 
 # --------------------------------------------------------------------------- accuracy
