@@ -64,8 +64,7 @@ impl Decoder {
         let m = inverse.round();
         let om = transform.offset * m;
         let exact = (transform.scale > 0.0
-            && m >= 1.0
-            && m <= 1e15
+            && (1.0..=1e15).contains(&m)
             && (inverse - m).abs() <= 1e-9 * m
             && om.fract() == 0.0
             && om.abs() < 2f64.powi(52))
@@ -81,17 +80,126 @@ impl Decoder {
     }
 }
 
-/// Reads the offset to the point data (bytes 96..100) and the record length (bytes 105..107)
-/// straight from the public header block.
-fn raw_layout(path: &Path) -> Result<(u64, u64, u64), IoError> {
-    let mut file = std::fs::File::open(path).map_err(|e| IoError::os(path, e))?;
-    let len = file.metadata().map_err(|e| IoError::os(path, e))?.len();
-    let mut head = [0u8; 107];
-    file.seek(SeekFrom::Start(0)).map_err(|e| IoError::os(path, e))?;
-    file.read_exact(&mut head).map_err(|_| malformed(path, "header", "truncated public header block"))?;
-    let offset = u32::from_le_bytes([head[96], head[97], head[98], head[99]]);
-    let record = u16::from_le_bytes([head[105], head[106]]);
-    Ok((len, u64::from(offset), u64::from(record)))
+fn u16_at(b: &[u8], i: usize) -> u64 {
+    u64::from(u16::from_le_bytes([b[i], b[i + 1]]))
+}
+
+fn u32_at(b: &[u8], i: usize) -> u64 {
+    u64::from(u32::from_le_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]))
+}
+
+fn u64_at(b: &[u8], i: usize) -> u64 {
+    let mut a = [0u8; 8];
+    a.copy_from_slice(&b[i..i + 8]);
+    u64::from_le_bytes(a)
+}
+
+/// What the raw public header block says about the layout of the file.
+struct RawLayout {
+    file_len: u64,
+    offset_to_point_data: u64,
+    record_len: u64,
+}
+
+/// Validates the public header block before the `las` crate sees it, so that no count or
+/// length read from the file can make it allocate more than the file could hold: the
+/// signature, the point count times the record length, the first EVLR's length (LAS 1.4) and
+/// the LAZ chunk count.
+fn precheck(path: &Path, file: &mut std::fs::File) -> Result<RawLayout, IoError> {
+    let os = |e| IoError::os(path, e);
+    let file_len = file.metadata().map_err(os)?.len();
+    if file_len == 0 {
+        return Err(malformed(path, "file", "empty file (no LAS header)"));
+    }
+    let mut head = Vec::with_capacity(375);
+    file.seek(SeekFrom::Start(0)).map_err(os)?;
+    (&mut *file).take(375).read_to_end(&mut head).map_err(os)?;
+    if head.len() < 227 {
+        return Err(malformed(
+            path,
+            "header",
+            format!("truncated public header block ({} of at least 227 bytes)", head.len()),
+        ));
+    }
+    if &head[0..4] != b"LASF" {
+        return Err(malformed(path, "header (byte 0)", "no `LASF` signature: not a LAS/LAZ file"));
+    }
+    let minor = head[25];
+    let offset_to_point_data = u32_at(&head, 96);
+    let format_byte = head[104];
+    let record_len = u16_at(&head, 105);
+    let mut points = u32_at(&head, 107);
+    if minor >= 4 && head.len() >= 375 {
+        points = points.max(u64_at(&head, 247));
+        let (start, count) = (u64_at(&head, 235), u32_at(&head, 243));
+        if start > 0 && count > 0 {
+            // An EVLR header is 60 bytes: reserved u16, user id [16], record id u16, length
+            // u64, description [32].
+            let mut evlr = [0u8; 60];
+            let fits = file.seek(SeekFrom::Start(start)).is_ok()
+                && file.read_exact(&mut evlr).is_ok()
+                && u64_at(&evlr, 20) <= file_len.saturating_sub(start.saturating_add(60));
+            if !fits {
+                return Err(malformed(
+                    path,
+                    format!("extended VLR (byte {start})"),
+                    "truncated or longer than the file",
+                ));
+            }
+        }
+    }
+    if points.checked_mul(record_len).and_then(|n| n.checked_add(offset_to_point_data)).is_none() {
+        return Err(malformed(path, "header", format!("{points} points of {record_len} bytes overflow any file size")));
+    }
+    if format_byte & 0xC0 != 0 {
+        // LAZ: the LASzip VLR must describe at least one item (the decoder assumes so).
+        let mut at = u16_at(&head, 94);
+        for _ in 0..u32_at(&head, 100) {
+            let mut vlr = [0u8; 54];
+            if file.seek(SeekFrom::Start(at)).is_err() || file.read_exact(&mut vlr).is_err() {
+                break;
+            }
+            let length = u16_at(&vlr, 20);
+            if &vlr[2..16] == b"laszip encoded" && u16_at(&vlr, 18) == 22204 {
+                let mut data = vec![0u8; length as usize];
+                let items = match file.read_exact(&mut data) {
+                    Ok(()) if data.len() >= 34 => u16_at(&data, 32),
+                    _ => 0,
+                };
+                if items == 0 || data.len() < 34 + 6 * items as usize {
+                    return Err(malformed(path, format!("LASzip VLR (byte {at})"), "describes no point items"));
+                }
+            }
+            at += 54 + length;
+        }
+        // LAZ: the chunk table (offset at the start of the point data, or in the last 8 bytes)
+        // announces its number of chunks, which the decoder reserves up front.
+        let read_i64 = |file: &mut std::fs::File, at: SeekFrom| -> Option<i64> {
+            let mut word = [0u8; 8];
+            file.seek(at).ok()?;
+            file.read_exact(&mut word).ok()?;
+            Some(i64::from_le_bytes(word))
+        };
+        let data_start = offset_to_point_data as i64;
+        let mut table = read_i64(file, SeekFrom::Start(offset_to_point_data));
+        if table.is_some_and(|t| t <= data_start) && file_len >= 8 {
+            table = read_i64(file, SeekFrom::End(-8));
+        }
+        if let Some(table) = table.filter(|&t| t > data_start) {
+            let mut counts = [0u8; 8];
+            if file.seek(SeekFrom::Start(table as u64)).is_ok() && file.read_exact(&mut counts).is_ok() {
+                let chunks = u32_at(&counts, 4);
+                if chunks > file_len {
+                    return Err(malformed(
+                        path,
+                        format!("LAZ chunk table (byte {table})"),
+                        format!("claims {chunks} chunks in a file of {file_len} bytes"),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(RawLayout { file_len, offset_to_point_data, record_len })
 }
 
 /// Reads a LAS or LAZ file (compression is detected from the header, not the extension).
@@ -101,18 +209,24 @@ fn raw_layout(path: &Path) -> Result<(u64, u64, u64), IoError> {
 /// an invalid header, a body shorter than the header's point count (naming the first missing
 /// point and its byte offset), or corrupt compressed data (naming the chunk's first point).
 pub fn read(path: &Path) -> Result<Dataset, IoError> {
-    let file = std::fs::File::open(path).map_err(|e| IoError::os(path, e))?;
-    let len = file.metadata().map_err(|e| IoError::os(path, e))?.len();
-    if len == 0 {
-        return Err(malformed(path, "file", "empty file (no LAS header)"));
-    }
+    let mut file = std::fs::File::open(path).map_err(|e| IoError::os(path, e))?;
+    let layout = precheck(path, &mut file)?;
+    file.seek(SeekFrom::Start(0)).map_err(|e| IoError::os(path, e))?;
+    // The prechecks keep every allocation bounded; a panic inside the third-party decoder on
+    // some other corruption is still turned into an error rather than escaping.
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| decode(path, file, &layout)))
+        .unwrap_or_else(|_| Err(malformed(path, "point data", "corrupt data (the LAS/LAZ decoder gave up on it)")))
+}
+
+fn decode(path: &Path, file: std::fs::File, layout: &RawLayout) -> Result<Dataset, IoError> {
+    let len = layout.file_len;
     let mut reader = las::Reader::new(std::io::BufReader::new(file)).map_err(|e| malformed(path, "header", e))?;
     let header = reader.header().clone();
     let total = header.number_of_points();
     let format = *header.point_format();
     if !format.is_compressed {
-        let (len, offset, record) = raw_layout(path)?;
-        let record = record.max(u64::from(format.len())).max(1);
+        let offset = layout.offset_to_point_data;
+        let record = layout.record_len.max(u64::from(format.len())).max(1);
         let room = len.saturating_sub(offset) / record;
         if room < total {
             return Err(malformed(

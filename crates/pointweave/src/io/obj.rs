@@ -82,6 +82,14 @@ fn statements(path: &Path, bytes: &[u8]) -> Result<Vec<Statement>, IoError> {
     Ok(out)
 }
 
+fn plural(kind: &str) -> &str {
+    match kind {
+        "vertex" => "vertices",
+        "normal" => "normals",
+        _ => "texture coordinates",
+    }
+}
+
 /// Resolves a 1-based or negative OBJ index against `defined` elements.
 fn resolve(
     path: &Path,
@@ -112,7 +120,7 @@ fn resolve(
         return Err(IoError::malformed(
             path,
             location(),
-            format!("{kind} index {value} is out of range ({defined} {kind}s defined so far)"),
+            format!("{kind} index {value} is out of range ({defined} {} defined so far)", plural(kind)),
         ));
     }
     Ok(resolved as u32)

@@ -297,7 +297,7 @@ mod tests {
         let positions = vec![
             Point3::new(0.1, -0.0, 1e-300),
             Point3::new(5.0e5 + 0.123, 5.7e6 + 1.0 / 3.0, f64::MAX),
-            Point3::new(f64::MIN_POSITIVE, -1.5e-7, 123456789.123456789),
+            Point3::new(f64::MIN_POSITIVE, -1.5e-7, 123_456_789.123_456_79),
         ];
         let got = roundtrip(PointCloud::from_positions(positions.clone()));
         for (a, b) in got.cloud.positions.iter().zip(&positions) {
