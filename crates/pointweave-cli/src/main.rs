@@ -1,2 +1,90 @@
-//! The `pointweave` command-line tool.
-fn main() {}
+//! The `pointweave` command-line tool: one file per subcommand under `cmd/`, shared flag groups
+//! under `args/`.
+//!
+//! Exit codes: 0 success, 1 bad input or failure (one-line cause on stderr), 2 usage error.
+
+mod args;
+mod cmd;
+mod progress;
+mod report;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Point cloud processing with linear algebra and graph theory.
+#[derive(Parser, Debug)]
+#[command(name = "pointweave", version, about, long_about = None, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Counts, bounding box, spacing and attributes of a point cloud or mesh.
+    Info(cmd::info::InfoArgs),
+    /// Converts between formats (chosen from the extensions).
+    Convert(cmd::convert::ConvertArgs),
+    /// Estimates (and orients) normals with PCA on k-nearest or ball neighbourhoods.
+    Normals(cmd::normals::NormalsArgs),
+    /// Reports the topology of a triangle mesh (manifoldness, boundary loops, genus, ...).
+    Check(cmd::check::CheckArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    // Panics are bugs, never the user's fault; report them in one line instead of a trace.
+    std::panic::set_hook(Box::new(|info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".into());
+        let place = info.location().map(|l| format!(" at {}:{}", l.file(), l.line())).unwrap_or_default();
+        eprintln!("error: internal error{place}: {msg} (please report this bug)");
+    }));
+    let result = std::panic::catch_unwind(|| run(cli));
+    match result {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(e)) => {
+            eprintln!("error: {}", one_line(&e));
+            ExitCode::from(1)
+        }
+        Err(_) => ExitCode::from(1),
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Info(a) => cmd::info::run(a),
+        Command::Convert(a) => cmd::convert::run(a),
+        Command::Normals(a) => cmd::normals::run(a),
+        Command::Check(a) => cmd::check::run(a),
+    }
+}
+
+/// The error chain on one line: `outer: inner: innermost`, without repeating a cause already
+/// contained in its context.
+fn one_line(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let s = cause.to_string();
+        if out.contains(&s) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&s);
+    }
+    out.replace('\n', " ")
+}

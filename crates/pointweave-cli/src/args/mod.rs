@@ -1,0 +1,4 @@
+//! Flag groups shared by several subcommands.
+
+pub mod common;
+pub mod output;

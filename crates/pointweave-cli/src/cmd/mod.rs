@@ -1,0 +1,15 @@
+//! One module per subcommand.
+
+pub mod check;
+pub mod convert;
+pub mod info;
+pub mod normals;
+
+use std::path::Path;
+
+use pointweave::io::Dataset;
+
+/// Reads an input file; the library's error already names the file and the position.
+pub fn read_input(path: &Path) -> anyhow::Result<Dataset> {
+    Ok(pointweave::io::read(path)?)
+}

@@ -1,0 +1,43 @@
+//! Stage timings and the final report: JSON on stdout with `--json`, a short summary otherwise.
+
+use std::time::Instant;
+
+use serde_json::{Map, Value};
+
+/// Collects per-stage wall times (seconds) in the order the stages ran.
+#[derive(Default)]
+pub struct Timings {
+    stages: Vec<(String, f64)>,
+}
+
+impl Timings {
+    /// Runs `f` as stage `name`, recording its wall time.
+    pub fn time<T>(&mut self, name: &str, f: impl FnOnce() -> T) -> T {
+        let t = Instant::now();
+        let out = f();
+        self.stages.push((name.to_string(), t.elapsed().as_secs_f64()));
+        out
+    }
+
+    /// The timings as a JSON object `{stage: seconds}`.
+    pub fn to_json(&self) -> Value {
+        let mut m = Map::new();
+        for (k, v) in &self.stages {
+            m.insert(k.clone(), Value::from((v * 1e6).round() / 1e6));
+        }
+        Value::Object(m)
+    }
+}
+
+/// Prints the report: the JSON object on stdout with `--json`; otherwise `summary` lines on
+/// stdout unless `quiet`.
+pub fn emit(json: bool, quiet: bool, report: &Value, summary: &[String]) -> anyhow::Result<()> {
+    if json {
+        println!("{}", serde_json::to_string_pretty(report)?);
+    } else if !quiet {
+        for line in summary {
+            println!("{line}");
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,220 @@
+//! End-to-end tests of the `pointweave` binary: exit codes, one-line errors, JSON reports,
+//! atomic outputs and determinism across thread counts.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use pointweave_testkit::shapes;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_pointweave"))
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("the binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn repo_file(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(rel)
+}
+
+fn write_xyz(path: &Path, points: &[pointweave::Point3]) {
+    let mut s = String::new();
+    for p in points {
+        s.push_str(&format!("{} {} {}\n", p.x, p.y, p.z));
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+/// Asserts a failure with exit code 1, a single-line message naming `needle`, and no panic trace.
+fn assert_input_error(o: &Output, needle: &str) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "expected exit 1, stderr: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "expected one line, got: {err}");
+    assert!(err.starts_with("error: "), "{err}");
+    assert!(err.contains(needle), "`{needle}` not in: {err}");
+    assert!(!err.contains("panicked") && !err.contains("internal error"), "{err}");
+}
+
+/// No file and no temporary file is left in `dir` except `keep`.
+fn assert_dir_holds_only(dir: &Path, keep: &[&str]) {
+    let mut names: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    let mut want: Vec<String> = keep.iter().map(|s| s.to_string()).collect();
+    want.sort();
+    assert_eq!(names, want);
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    assert_eq!(run(&[]).status.code(), Some(2));
+    assert_eq!(run(&["frobnicate"]).status.code(), Some(2));
+    assert_eq!(run(&["normals", "in.xyz"]).status.code(), Some(2), "missing -o");
+    assert_eq!(run(&["normals", "in.xyz", "-o", "x.ply", "--k", "abc"]).status.code(), Some(2));
+    assert_eq!(run(&["--help"]).status.code(), Some(0));
+}
+
+#[test]
+fn info_reports_counts_and_spacing() {
+    let o = run(&["info", repo_file("testdata/bunny.off").to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["points"], 1839);
+    assert_eq!(r["triangles"], 3674);
+    let s = r["average_spacing"].as_f64().unwrap();
+    assert!(s > 0.0 && s < r["bounding_box"]["diagonal"].as_f64().unwrap() / 10.0);
+}
+
+#[test]
+fn check_reports_the_bunny_as_a_closed_genus_0_surface() {
+    let o = run(&["check", repo_file("testdata/bunny.off").to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for key in [
+        "vertices",
+        "faces",
+        "edges",
+        "components",
+        "boundary_loops",
+        "euler_characteristic",
+        "genus",
+        "edge_manifold",
+        "vertex_manifold",
+        "closed",
+        "consistently_oriented",
+        "degenerate_faces",
+        "duplicate_faces",
+        "unreferenced_vertices",
+    ] {
+        assert!(r.get(key).is_some(), "missing key {key}");
+    }
+    assert_eq!(r["euler_characteristic"], 2);
+    assert_eq!(r["genus"], 0);
+    assert_eq!(r["closed"], true);
+    assert_eq!(r["boundary_loops"], 0);
+}
+
+#[test]
+fn normals_on_a_sphere_point_outward_and_are_deterministic_across_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let sample = shapes::sphere(4000, 1.0, 11);
+    let input = dir.path().join("sphere.xyz");
+    write_xyz(&input, &sample.points);
+    let mut outputs = vec![];
+    for j in ["1", "2"] {
+        let out = dir.path().join(format!("n{j}.ply"));
+        let o = run(&["normals", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "-j", j, "--json"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(r["points"], 4000);
+        outputs.push(std::fs::read(&out).unwrap());
+    }
+    assert!(outputs[0] == outputs[1], "-j 1 and -j 2 outputs differ");
+    let data = pointweave::io::read(&dir.path().join("n1.ply")).unwrap();
+    let normals = data.cloud.normals.unwrap();
+    let outward = normals.iter().zip(&sample.points).filter(|(n, p)| n.dot(**p) > 0.0).count();
+    assert_eq!(outward, 4000, "every normal of a clean sphere points outward");
+}
+
+#[test]
+fn bad_inputs_give_one_line_errors_and_leave_no_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let p = |name: &str| d.join(name);
+    std::fs::write(p("empty.ply"), b"").unwrap();
+    std::fs::write(p("empty.xyz"), b"").unwrap();
+    std::fs::write(p("nan.xyz"), b"0 0 0\n1 0 0\nnan 1 0\n0 1 1\n").unwrap();
+    std::fs::write(p("words.xyz"), b"0 0 0\n1 zero 0\n").unwrap();
+    std::fs::write(
+        p("huge.ply"),
+        b"ply\nformat binary_little_endian 1.0\nelement vertex 1000000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n\0\0\0\0",
+    )
+    .unwrap();
+    std::fs::write(
+        p("truncated.ply"),
+        b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n\0\0\0\0\0\0\0\0\0\0\0\0\0\0",
+    )
+    .unwrap();
+    std::fs::write(p("faces.off"), b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n").unwrap();
+    std::fs::write(p("lying.off"), b"OFF\n5 0 0\n0 0 0\n1 0 0\n").unwrap();
+    std::fs::write(p("unknown.abc"), b"1 2 3\n").unwrap();
+    let few: Vec<pointweave::Point3> = (0..5).map(|i| pointweave::Point3::new(i as f64, (i * i) as f64, 0.0)).collect();
+    write_xyz(&p("few.xyz"), &few);
+    write_xyz(&p("same.xyz"), &vec![pointweave::Point3::new(1.0, 2.0, 3.0); 50]);
+    let line: Vec<pointweave::Point3> =
+        (0..50).map(|i| pointweave::Point3::new(i as f64, 2.0 * i as f64, 0.0)).collect();
+    write_xyz(&p("line.xyz"), &line);
+    let before: Vec<String> = {
+        let mut v: Vec<String> =
+            std::fs::read_dir(d).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        v.sort();
+        v
+    };
+    let out = p("out.ply");
+    let out_s = out.to_str().unwrap();
+    let cases: &[(&str, &str)] = &[
+        ("empty.ply", "empty.ply"),
+        ("empty.xyz", "empty.xyz"),
+        ("nan.xyz", "nan.xyz"),
+        ("words.xyz", "line 2"),
+        ("huge.ply", "huge.ply"),
+        ("truncated.ply", "truncated.ply"),
+        ("faces.off", "faces.off"),
+        ("lying.off", "lying.off"),
+        ("unknown.abc", "unknown file format"),
+        ("few.xyz", "k = 16"),
+        ("same.xyz", "identical"),
+        ("line.xyz", "collinear"),
+    ];
+    for (file, needle) in cases {
+        let o = run(&["normals", p(file).to_str().unwrap(), "-o", out_s]);
+        assert_input_error(&o, needle);
+    }
+    let keep: Vec<&str> = before.iter().map(String::as_str).collect();
+    assert_dir_holds_only(d, &keep);
+    // Unknown output formats are refused before any work.
+    let o = run(&["convert", repo_file("testdata/bunny.xyz").to_str().unwrap(), p("out.abc").to_str().unwrap()]);
+    assert_input_error(&o, "unknown file format");
+    // A missing input names the file.
+    let o = run(&["info", p("missing.ply").to_str().unwrap()]);
+    assert_input_error(&o, "missing.ply");
+}
+
+#[test]
+fn convert_round_trips_through_every_format() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = repo_file("testdata/bunny.off");
+    let original = pointweave::io::read(&src).unwrap();
+    for ext in ["ply", "obj", "off"] {
+        for ascii in [false, true] {
+            let out = dir.path().join(format!("b{ascii}.{ext}"));
+            let mut args = vec!["convert", src.to_str().unwrap(), out.to_str().unwrap(), "--quiet"];
+            if ascii {
+                args.push("--ascii");
+            }
+            let o = run(&args);
+            assert!(o.status.success(), "{ext}: {}", stderr(&o));
+            let back = pointweave::io::read(&out).unwrap();
+            assert_eq!(back.cloud.positions, original.cloud.positions, "{ext}");
+            assert_eq!(back.triangles, original.triangles, "{ext}");
+        }
+    }
+    for ext in ["xyz", "pcd", "las", "laz"] {
+        let out = dir.path().join(format!("b.{ext}"));
+        let o = run(&["convert", src.to_str().unwrap(), out.to_str().unwrap(), "--quiet"]);
+        // Point formats keep the points and say on stderr that the triangles are not written.
+        assert!(o.status.success(), "{ext}: {}", stderr(&o));
+        let back = pointweave::io::read(&out).unwrap();
+        assert_eq!(back.cloud.positions.len(), original.cloud.positions.len(), "{ext}");
+        assert!(back.triangles.is_empty());
+        assert!(stderr(&o).is_empty(), "--quiet prints nothing");
+        for (a, b) in back.cloud.positions.iter().zip(&original.cloud.positions) {
+            assert!((*a - *b).abs().max_element() <= 1e-3, "{ext}: {a} vs {b}");
+        }
+    }
+}
