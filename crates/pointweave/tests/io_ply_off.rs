@@ -523,7 +523,7 @@ fn bad_off_files_give_located_errors() {
     check("huge.off", b"OFF\n4000000000 1000000000000 0\n0 0 0\n", "vertex 1", "file ends after 1 of 4000000000");
     check(
         "hugeface.off",
-        format!("OFF\n3 1000000000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").as_bytes(),
+        b"OFF\n3 1000000000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
         "line 7 (end of file), face 1",
         "file ends after 1 of 1000000000000",
     );

@@ -879,7 +879,7 @@ fn read_binary(path: &Path, bytes: &[u8], header: &Header, little: bool, b: &mut
                                 for _ in 0..n {
                                     // Length was checked by read_list_count.
                                     let v = cur.scalar(item).unwrap_or(f64::NAN);
-                                    poly.push(check_index(path, &loc, ("face", index as usize), v, b.vertex_count)?);
+                                    poly.push(check_index(path, &loc, ("face", index), v, b.vertex_count)?);
                                 }
                                 push_polygon(path, &loc, index as u64, &poly, &mut b.data.triangles)?;
                             }
@@ -902,7 +902,7 @@ fn read_binary(path: &Path, bytes: &[u8], header: &Header, little: bool, b: &mut
                                     return Err(truncated(path, &loc, element, index));
                                 };
                                 if i == i1 || i == i2 {
-                                    let k = check_index(path, &loc, ("edge", index as usize), v, b.vertex_count)?;
+                                    let k = check_index(path, &loc, ("edge", index), v, b.vertex_count)?;
                                     e[usize::from(i == i2)] = k;
                                 }
                             }
