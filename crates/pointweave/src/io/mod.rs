@@ -111,16 +111,10 @@ pub struct Quantization {
 }
 
 /// Options for writing.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct WriteOptions {
     /// Write text where the format has both (PLY, PCD). Default: binary.
     pub ascii: bool,
-}
-
-impl Default for WriteOptions {
-    fn default() -> Self {
-        Self { ascii: false }
-    }
 }
 
 /// Why reading or writing failed. Every variant names the file.
