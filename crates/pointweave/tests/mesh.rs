@@ -437,6 +437,18 @@ fn million_faces_timing() {
     let loops = topology.boundary_loops();
     let t3 = t0.elapsed();
     println!("1M faces: topology {t1:?}, report total {t2:?}, boundary loops total {t3:?}");
+    let t = std::time::Instant::now();
+    let _ = topology.face_components();
+    println!("  components {:?}", t.elapsed());
+    let t = std::time::Instant::now();
+    let _ = topology.non_manifold_vertices();
+    println!("  non-manifold vertices {:?}", t.elapsed());
+    let t = std::time::Instant::now();
+    let _ = topology.boundary_loop_count();
+    println!("  loop count {:?}", t.elapsed());
+    let t = std::time::Instant::now();
+    let _ = topology.referenced_vertices();
+    println!("  referenced {:?}", t.elapsed());
     assert_eq!((r.genus, r.faces, loops.len()), (Some(1.0), 1_000_000, 0));
 }
 

@@ -216,7 +216,8 @@ mod tests {
     fn single_triangle_loop_follows_the_face() {
         let t = topo(3, &[[0, 2, 1]]);
         assert_eq!(t.boundary_loop_count(), 1);
-        assert_eq!(t.boundary_loops(), vec![Polyline { indices: vec![0, 2, 1], closed: true }]);
+        // The first boundary edge is [0, 1], used as 1 -> 0: the loop starts at 1.
+        assert_eq!(t.boundary_loops(), vec![Polyline { indices: vec![1, 0, 2], closed: true }]);
     }
 
     #[test]
@@ -275,7 +276,7 @@ mod tests {
         let loops = t.boundary_loops();
         assert_eq!(
             loops.iter().map(|l| l.indices.clone()).collect::<Vec<_>>(),
-            vec![vec![0, 1, 2], vec![2, 3, 4], vec![4, 5, 0]]
+            vec![vec![0, 1, 2], vec![0, 4, 5], vec![2, 3, 4]]
         );
     }
 

@@ -20,6 +20,13 @@
 //! Degenerate triangles are kept as they are, as the reference does: a triangle `[a, a, b]` has a
 //! *self-loop* edge `[a, a]` and uses the edge `[a, b]` twice.
 //!
+//! # Welding
+//!
+//! `pointweave check` should use [`topology_report_welded`]: like the reference it first merges
+//! vertices with equal `f32` positions ([`weld_f32_duplicates`]), so duplicated seam vertices and
+//! triangle soups are analysed as the surface they describe; [`topology_report`] describes the
+//! arrays exactly as given.
+//!
 //! # Failure modes
 //!
 //! Indices out of range and non-finite vertex positions are errors ([`MeshError`], naming the
@@ -44,9 +51,11 @@ mod boundary;
 mod report;
 mod topology;
 mod union_find;
+mod weld;
 
-pub use report::{topology_report, TopologyReport};
+pub use report::{topology_report, topology_report_welded, TopologyReport};
 pub use topology::{EdgeUse, FaceAdjacency, MeshTopology};
+pub use weld::{weld_f32_duplicates, Welded};
 
 use crate::types::TriMesh;
 

@@ -9,17 +9,23 @@ use crate::types::{first_non_finite, Point3, TriMesh};
 /// Topology of a triangle mesh, as `pointweave check --json` prints it.
 ///
 /// Every count mirrors the reference implementation (`../shared/peers/metrics.py mesh`, function
-/// `meshkit.topology`) on the same vertex and face arrays, with one difference in the input:
-/// metrics.py first *welds* vertices whose positions are bit-identical in `f32`; this report
-/// describes the file exactly as written (weld first if you need the reference's numbers on a
-/// triangle soup). Half-edges, edges and self-loop edges are defined in the
-/// [module documentation](super).
+/// `meshkit.topology`) on the same vertex and face arrays. metrics.py first *welds* vertices
+/// whose positions are equal in `f32`; [`topology_report_welded`] does the same (and is what
+/// reproduces the reference's numbers, e.g. on CGAL's `oblong-shuffled.off`, whose two duplicated
+/// seam vertices make it a disc as written and a closed sphere once welded), while
+/// [`topology_report`] describes the arrays exactly as given. Half-edges, edges and self-loop
+/// edges are defined in the [module documentation](super).
 ///
-/// Computed in O(F log F) by [`topology_report`] or [`TopologyReport::from_topology`].
+/// Computed in O(F log F) by [`topology_report`], [`topology_report_welded`] or
+/// [`TopologyReport::from_topology`].
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TopologyReport {
-    /// All vertices in the file, referenced or not (reference: `V_file`).
+    /// All vertices in the file, referenced or not, before any welding.
     pub vertices: usize,
+    /// Vertices merged into an earlier vertex with the same `f32` position by
+    /// [`topology_report_welded`] (reference: `welded_duplicate_vertices`); 0 for
+    /// [`topology_report`]. All other fields describe the welded mesh.
+    pub welded_duplicate_vertices: usize,
     /// Vertices used by at least one triangle (reference: `V`). This is the V of
     /// `euler_characteristic`.
     pub referenced_vertices: usize,
@@ -69,7 +75,8 @@ pub struct TopologyReport {
     /// Triangles whose sorted vertex triple equals that of an earlier triangle: Σ over distinct
     /// triples of (multiplicity − 1), whatever the orientation.
     pub duplicate_faces: usize,
-    /// `vertices − referenced_vertices`.
+    /// `vertices − welded_duplicate_vertices − referenced_vertices`: vertices of the (welded)
+    /// mesh used by no triangle.
     pub unreferenced_vertices: usize,
     /// Edges used by more than two triangles.
     pub non_manifold_edges: usize,
@@ -97,6 +104,21 @@ pub fn topology_report(mesh: &TriMesh) -> Result<TopologyReport, MeshError> {
     TopologyReport::from_topology(&topology, &mesh.vertices)
 }
 
+/// The topology report of `mesh` after welding vertices with equal `f32` positions
+/// ([`super::weld_f32_duplicates`]), exactly as the reference computes it; `vertices` still counts
+/// the vertices as given and `welded_duplicate_vertices` says how many were merged.
+///
+/// # Errors
+/// As [`topology_report`].
+pub fn topology_report_welded(mesh: &TriMesh) -> Result<TopologyReport, MeshError> {
+    super::validate(mesh)?;
+    let welded = super::weld_f32_duplicates(mesh)?;
+    let mut report = topology_report(&welded.mesh)?;
+    report.vertices = mesh.vertices.len();
+    report.welded_duplicate_vertices = welded.merged;
+    Ok(report)
+}
+
 impl TopologyReport {
     /// The report of an already built topology with its vertex positions (used only for
     /// `degenerate_faces`).
@@ -116,7 +138,11 @@ impl TopologyReport {
         let faces = triangles.len();
         let edges = topology.num_edges();
         let referenced_vertices = topology.referenced_vertices();
-        let (components, _) = topology.face_components();
+        // Independent passes, run side by side (each is deterministic on its own).
+        let (((components, _), non_manifold_vertices), (degenerate_faces, duplicate_faces)) = rayon::join(
+            || rayon::join(|| topology.face_components(), || topology.non_manifold_vertices().len()),
+            || rayon::join(|| degenerate_faces(topology, vertices), || duplicate_faces(triangles)),
+        );
 
         let mut boundary_edges = 0;
         let mut non_manifold_edges = 0;
@@ -129,7 +155,6 @@ impl TopologyReport {
             }
         }
         let boundary_loops = topology.boundary_loop_count();
-        let non_manifold_vertices = topology.non_manifold_vertices().len();
 
         let euler_characteristic = referenced_vertices as i64 - edges as i64 + faces as i64;
         let edge_manifold = non_manifold_edges == 0;
@@ -139,6 +164,7 @@ impl TopologyReport {
 
         Ok(Self {
             vertices: topology.num_vertices(),
+            welded_duplicate_vertices: 0,
             referenced_vertices,
             faces,
             edges,
@@ -152,8 +178,8 @@ impl TopologyReport {
             closed: boundary_edges == 0,
             consistently_oriented: inconsistently_oriented_edges == 0,
             inconsistently_oriented_edges,
-            degenerate_faces: degenerate_faces(topology, vertices),
-            duplicate_faces: duplicate_faces(triangles),
+            degenerate_faces,
+            duplicate_faces,
             unreferenced_vertices: topology.num_vertices() - referenced_vertices,
             non_manifold_edges,
             non_manifold_vertices,
@@ -165,10 +191,10 @@ impl TopologyReport {
 fn degenerate_faces(topology: &MeshTopology, vertices: &[Point3]) -> usize {
     let triangles = topology.triangles();
     let (mut lo, mut hi) = (Point3::splat(f64::INFINITY), Point3::splat(f64::NEG_INFINITY));
-    for v in 0..topology.num_vertices() {
+    for (v, p) in vertices.iter().enumerate() {
         if !topology.vertex_faces(v).is_empty() {
-            lo = lo.min(vertices[v]);
-            hi = hi.max(vertices[v]);
+            lo = lo.min(*p);
+            hi = hi.max(*p);
         }
     }
     let diagonal = if triangles.is_empty() { 0.0 } else { (hi - lo).length() };
@@ -294,6 +320,21 @@ mod tests {
         assert_eq!(
             TopologyReport::from_topology(&t, &[Point3::ZERO]),
             Err(MeshError::VertexCountMismatch { expected: 4, found: 1 })
+        );
+    }
+
+    #[test]
+    fn welding_closes_a_seam() {
+        // The tetrahedron with vertex 0 duplicated (as vertex 4) and used by one face.
+        let mut m = tetrahedron();
+        m.vertices.push(m.vertices[0]);
+        m.triangles[3] = [4, 3, 2];
+        let as_given = topology_report(&m).unwrap();
+        assert_eq!((as_given.closed, as_given.boundary_loops, as_given.welded_duplicate_vertices), (false, 1, 0));
+        let welded = topology_report_welded(&m).unwrap();
+        assert_eq!(
+            welded,
+            TopologyReport { vertices: 5, welded_duplicate_vertices: 1, ..topology_report(&tetrahedron()).unwrap() }
         );
     }
 

@@ -38,8 +38,9 @@ impl FaceAdjacency {
 
 /// Topology of a triangle mesh: undirected edge map, vertex → faces and face → edges.
 ///
-/// Built in O(F log F) (one parallel sort of the 3 F half-edges by their sorted vertex pair, then
-/// linear passes); the result does not depend on the number of threads. Positions are not used.
+/// Built in O(V + F) plus the sorts of the half-edges that share their smaller vertex (a counting
+/// sort by that vertex, then tiny per-vertex sorts); the result does not depend on the number of
+/// threads. Positions are not used.
 /// See the [module documentation](super) for the conventions (half-edges, edge numbering,
 /// degenerate triangles).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -72,41 +73,63 @@ impl MeshTopology {
         validate_indices(vertex_count, triangles)?;
         let nf = triangles.len();
 
-        // Half-edge h = 3 f + k runs from corner k to corner k + 1 of face f. Sort by (sorted
-        // vertex pair, h): keys are unique, so the order is the same for any thread count.
-        let mut keys: Vec<(u64, u32)> = (0..3 * nf)
-            .into_par_iter()
-            .map(|h| {
-                let t = &triangles[h / 3];
-                let (a, b) = (t[h % 3], t[(h + 1) % 3]);
-                let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
-                (((lo as u64) << 32) | hi as u64, h as u32)
-            })
-            .collect();
-        keys.par_sort_unstable();
-
-        let mut edges: Vec<[u32; 2]> = Vec::new();
-        let mut edge_offsets: Vec<usize> = Vec::new();
+        // Half-edge h = 3 f + k runs from corner k to corner k + 1 of face f. Order the half-edges
+        // by (sorted vertex pair, h): a counting sort on the smaller vertex, then a small sort of
+        // each bucket by (larger vertex, h). Linear apart from the tiny bucket sorts, sequential,
+        // hence independent of the thread count.
+        let ends = |h: usize| {
+            let t = &triangles[h / 3];
+            let (a, b) = (t[h % 3], t[(h + 1) % 3]);
+            if a <= b {
+                (a, b)
+            } else {
+                (b, a)
+            }
+        };
+        let mut bucket_offsets = vec![0usize; vertex_count + 1];
+        for h in 0..3 * nf {
+            bucket_offsets[ends(h).0 as usize + 1] += 1;
+        }
+        for i in 1..bucket_offsets.len() {
+            bucket_offsets[i] += bucket_offsets[i - 1];
+        }
+        // Entry: (larger vertex << 32) | h, so sorting a bucket sorts by (larger vertex, h).
+        let mut sorted = vec![0u64; 3 * nf];
+        {
+            let mut fill = bucket_offsets.clone();
+            for h in 0..3 * nf {
+                let (lo, hi) = ends(h);
+                sorted[fill[lo as usize]] = ((hi as u64) << 32) | h as u64;
+                fill[lo as usize] += 1;
+            }
+        }
+        let mut edges: Vec<[u32; 2]> = Vec::with_capacity(3 * nf / 2 + 1);
+        let mut edge_offsets: Vec<usize> = Vec::with_capacity(3 * nf / 2 + 2);
         let mut edge_uses: Vec<EdgeUse> = Vec::with_capacity(3 * nf);
         let mut face_edges = vec![[0u32; 3]; nf];
-        let mut previous = None;
-        for &(key, h) in &keys {
-            if previous != Some(key) {
-                previous = Some(key);
-                edge_offsets.push(edge_uses.len());
-                edges.push([(key >> 32) as u32, key as u32]);
+        for lo in 0..vertex_count {
+            let bucket = &mut sorted[bucket_offsets[lo]..bucket_offsets[lo + 1]];
+            bucket.sort_unstable();
+            let mut previous = u32::MAX as u64 + 1; // no vertex has this index
+            for &entry in bucket.iter() {
+                let (hi, h) = (entry >> 32, (entry & 0xFFFF_FFFF) as usize);
+                if hi != previous {
+                    previous = hi;
+                    edge_offsets.push(edge_uses.len());
+                    edges.push([lo as u32, hi as u32]);
+                }
+                let (face, corner) = (h / 3, h % 3);
+                let t = &triangles[face];
+                edge_uses.push(EdgeUse {
+                    face: face as u32,
+                    corner: corner as u8,
+                    forward: t[corner] < t[(corner + 1) % 3],
+                });
+                face_edges[face][corner] = (edges.len() - 1) as u32;
             }
-            let (face, corner) = (h as usize / 3, h as usize % 3);
-            let t = &triangles[face];
-            edge_uses.push(EdgeUse {
-                face: face as u32,
-                corner: corner as u8,
-                forward: t[corner] < t[(corner + 1) % 3],
-            });
-            face_edges[face][corner] = (edges.len() - 1) as u32;
         }
         edge_offsets.push(edge_uses.len());
-        drop(keys);
+        drop(sorted);
 
         // Vertex -> faces (each face once per distinct vertex), faces ascending.
         let mut counts = vec![0usize; vertex_count + 1];
