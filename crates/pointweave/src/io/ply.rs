@@ -17,6 +17,9 @@
 //! * Any other element is skipped: by lines in ascii files, by sizes (lists included) in binary
 //!   ones. `comment` and `obj_info` header lines are ignored.
 //!
+//! In ascii files every record stands on its own line (blank lines are ignored); a record with
+//! missing or extra values is an error.
+//!
 //! Binary vertex records of fixed size (no list properties, the usual case) take a fast path: the
 //! whole vertex block is a single slice of the file, decoded record by record with
 //! `from_le_bytes`/`from_be_bytes` at precomputed offsets.
@@ -603,8 +606,10 @@ fn read_ascii(path: &Path, bytes: &[u8], header: &Header, b: &mut Builder) -> Re
             continue;
         }
         let remaining = bytes.len() - lines.pos;
-        // Each record needs at least one non-blank line: one byte and a newline.
-        let capacity = capped_capacity(element.count, remaining + 1, 2);
+        // Each record needs one line with at least one value (a byte and a separator) per
+        // property, and a face at least three indices more.
+        let min_values = element.properties.len() + if element.name == "face" { 3 } else { 0 };
+        let capacity = capped_capacity(element.count, remaining + 1, 2 * min_values);
         let name = element.name.as_str();
         let missing = |lines: &AsciiLines, index: u64| {
             IoError::malformed(
@@ -861,7 +866,13 @@ fn read_binary(path: &Path, bytes: &[u8], header: &Header, little: bool, b: &mut
             "face" => {
                 mark_seen(path, &mut b.faces_seen, name)?;
                 let list = face_list(path, element)?;
-                b.data.triangles.reserve(count);
+                // A valid face holds at least three indices: reserve no more triangles than the
+                // remaining bytes could describe.
+                let smallest_face = match element.properties[list].kind {
+                    PropertyKind::List { item, .. } => min + 3 * item.size(),
+                    PropertyKind::Scalar(_) => min,
+                };
+                b.data.triangles.reserve(capped_capacity(count as u64, remaining, smallest_face));
                 let mut poly: Vec<u32> = Vec::new();
                 for index in 0..count {
                     let start = cur.pos;
