@@ -138,7 +138,8 @@ pub fn symmetric_eigen3(m: [[f64; 3]; 3]) -> SymmetricEigen3 {
     } else {
         (x12, l12)
     };
-    if !(len2 > 1e-3 * p2 * p2 / 36.0) {
+    // `len2` is NaN-free here (finite input); the comparison also catches a collapse to 0.
+    if len2.is_nan() || len2 <= 1e-3 * p2 * p2 / 36.0 {
         return symmetric_eigen3_jacobi(m);
     }
     let v = best / len2.sqrt();
@@ -233,10 +234,10 @@ pub fn symmetric_eigen3_jacobi(m: [[f64; 3]; 3]) -> SymmetricEigen3 {
                 row[p] = c * akp - s * akq;
                 row[q] = s * akp + c * akq;
             }
+            let (rp, rq) = (a[p], a[q]);
             for k in 0..3 {
-                let (apk, aqk) = (a[p][k], a[q][k]);
-                a[p][k] = c * apk - s * aqk;
-                a[q][k] = s * apk + c * aqk;
+                a[p][k] = c * rp[k] - s * rq[k];
+                a[q][k] = s * rp[k] + c * rq[k];
             }
             for row in v.iter_mut() {
                 let (vkp, vkq) = (row[p], row[q]);
@@ -250,6 +251,7 @@ pub fn symmetric_eigen3_jacobi(m: [[f64; 3]; 3]) -> SymmetricEigen3 {
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)] // matrix index loops read best as indices
 mod tests {
     use super::*;
 

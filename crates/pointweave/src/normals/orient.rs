@@ -5,9 +5,15 @@
 //!
 //! 1. Graph: the symmetrized neighbourhood graph (`{i, j}` when either is a neighbour of the
 //!    other), each edge once.
-//! 2. Weight of `{i, j}`: `1 − |n_i · n_j|` (Hoppe), plus a tangent-plane term
-//!    `TANGENT_WEIGHT · ((n_i · e)² + (n_j · e)²) / 2` with `e` the unit edge direction (see
-//!    [`TANGENT_WEIGHT`] for why).
+//! 2. Consistency of `{i, j}` with `e` the unit edge direction: `c = n_i · n_j − 2 (n_i · e)(n_j · e)`,
+//!    the dot product of `n_j` with `n_i` mirrored across the plane orthogonal to `e`. On a
+//!    circle through both points (the symmetric osculating circle of the chord) the mirrored
+//!    `n_i` *is* `n_j`, so `c` stays near ±1 across strongly curved parts where Hoppe's plain
+//!    `n_i · n_j` goes to 0 or changes sign, and it is `+1` for consistently oriented normals
+//!    on the two sides of a thin sheet (`n_j = −n_i`, `e ∥ n_i`), where the plain dot product
+//!    propagates the wrong sign. For nearby points on a smooth surface (`n · e ≈ 0`) it is
+//!    Hoppe's `n_i · n_j`. Weight: `1 − |c|` plus the tangent-plane term
+//!    `TANGENT_WEIGHT · ((n_i · e)² + (n_j · e)²) / 2` (see [`TANGENT_WEIGHT`]).
 //! 3. The minimum spanning forest (Kruskal, deterministic `(weight, i, j)` ties,
 //!    [`crate::graph::minimum_spanning_forest`]).
 //! 4. Per tree (connected component): the root is the point of largest `x` (smallest index on
@@ -15,7 +21,13 @@
 //!    surface the outward normal is `+x`; if `|n_x| < 1e-6` (an open surface seen edge-on), away
 //!    from the component's centroid instead.
 //! 5. Breadth-first propagation from the root without recursion: a child's normal is flipped
-//!    when its dot product with its parent's (already oriented) normal is negative.
+//!    when its consistency `c` with its parent's (already oriented) normal is negative.
+//!
+//! Measured choice (elephant.off vertices, 2775 points, k = 6): wrong orientations out of 2775
+//! were 279–303 for plain Hoppe, 5–6 with the tangent term, 2–5 with tangent term and mirrored
+//! consistency; larger `k` on this sparse model gives 10–40 for every variant (see the report in
+//! `tests/normals.rs`). Letting all oriented neighbours vote instead of the parent alone was
+//! tried and was not better.
 //!
 //! Failure modes: sheets thinner than the neighbourhood radius (both sides join in one
 //! neighbourhood) and sharp edges can make a whole branch of the tree flip; open surfaces have no
@@ -54,8 +66,8 @@ pub struct OrientationReport {
     pub flipped: usize,
     /// Number of undirected edges of the symmetrized neighbourhood graph.
     pub graph_edges: usize,
-    /// Number of tree edges along which the propagation decided with `|n_i · n_j| < 0.5` (more
-    /// than 60° apart: an unreliable step, typically at sharp features or thin parts).
+    /// Number of tree edges along which the propagation decided with consistency `|c| < 0.5`
+    /// (an unreliable step, typically at sharp features or thin parts).
     pub weak_tree_edges: usize,
 }
 
@@ -82,19 +94,31 @@ fn check_lengths(points: &[Point3], normals: &[Vector3]) -> Result<(), NormalsEr
     Ok(())
 }
 
+/// The consistency of `n_i` and `n_j` across the edge `d = p_j − p_i`, in `[-1, 1]`:
+/// `n_j · R n_i = n_i · n_j − 2 (n_i · d̂)(n_j · d̂)`, where `R` reflects across the plane
+/// orthogonal to `d` (see [`orient_mst`] step 2). Symmetric in `i` and `j`.
+#[inline]
+fn consistency(ni: Vector3, nj: Vector3, d: Vector3) -> f64 {
+    let len2 = d.length_squared();
+    if len2 > 0.0 {
+        ni.dot(nj) - 2.0 * ni.dot(d) * nj.dot(d) / len2
+    } else {
+        ni.dot(nj)
+    }
+}
+
+/// Edge weight `1 − |consistency| + TANGENT_WEIGHT · ((n_i · d̂)² + (n_j · d̂)²) / 2`.
 #[inline]
 fn edge_weight(points: &[Point3], normals: &[Vector3], i: usize, j: usize) -> f64 {
     let (ni, nj) = (normals[i], normals[j]);
-    let parallel = 1.0 - ni.dot(nj).abs();
     let d = points[j] - points[i];
     let len2 = d.length_squared();
-    let tangent = if len2 > 0.0 {
-        let (a, b) = (ni.dot(d), nj.dot(d));
-        0.5 * (a * a + b * b) / len2
-    } else {
-        0.0
-    };
-    (parallel + TANGENT_WEIGHT * tangent).max(0.0)
+    if len2 == 0.0 {
+        return (1.0 - ni.dot(nj).abs()).max(0.0);
+    }
+    let (a, b) = (ni.dot(d), nj.dot(d));
+    let consistency = ni.dot(nj) - 2.0 * a * b / len2;
+    (1.0 - consistency.abs() + TANGENT_WEIGHT * 0.5 * (a * a + b * b) / len2).max(0.0)
 }
 
 /// Chunk of points per parallel task when generating edges.
@@ -217,7 +241,7 @@ pub fn orient_mst(
                     continue;
                 }
                 visited[w] = true;
-                let d = nv.dot(normals[w]);
+                let d = consistency(nv, normals[w], points[w] - points[v]);
                 let scale = (nv.length() * normals[w].length()).max(f64::MIN_POSITIVE);
                 if d.abs() < 0.5 * scale {
                     weak_tree_edges += 1;
