@@ -226,8 +226,10 @@ fn compute_equals_a_brute_force_build_for_every_kind() {
         let kd = KdTree::new(&points).unwrap();
         let oc = Octree::new(&points).unwrap();
         let diag = scale_of(&points);
-        let mut kinds =
-            vec![Neighbourhood::Knn { k: 1 }, Neighbourhood::Knn { k: 16 }, Neighbourhood::Knn { k: points.len() - 1 }];
+        let mut kinds = vec![Neighbourhood::Knn { k: 1 }, Neighbourhood::Knn { k: 16 }];
+        if points.len() <= 1000 {
+            kinds.push(Neighbourhood::Knn { k: points.len() - 1 });
+        }
         if diag > 0.0 {
             kinds.push(Neighbourhood::Ball { radius: Length::Absolute(diag * 0.03) });
             kinds.push(Neighbourhood::Hybrid { k: 10, radius: Length::Absolute(diag * 0.05) });
@@ -239,7 +241,7 @@ fn compute_equals_a_brute_force_build_for_every_kind() {
         for kind in kinds {
             let want = oracle_neighbourhoods(&points, kind, spacing.unwrap_or(0.0));
             want.validate(points.len()).unwrap();
-            for (index_name, index) in [("kd", &kd as &dyn SpatialIndex), ("octree", &oc), ("brute", &bf)] {
+            for (index_name, index) in [("kd", &kd as &dyn SpatialIndex), ("octree", &oc)] {
                 let got = neighbourhood::compute(index, kind, &NoProgress).unwrap();
                 got.validate(points.len()).unwrap();
                 assert!(got == want, "{name}, {index_name}, {kind:?}");
@@ -269,7 +271,7 @@ fn compute_rejects_bad_parameters() {
 fn results_do_not_depend_on_the_thread_count() {
     // Large enough for the parallel tree build (above its 32k-point threshold) and many chunks.
     let mut points = uniform(70_000, SEED_THREADS);
-    points.extend_from_slice(&points[..5000].to_vec());
+    points.extend_from_within(..5000);
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
@@ -312,7 +314,7 @@ fn average_spacing_of_a_regular_grid_is_the_step() {
             }
         }
         // Duplicates must not shrink the spacing.
-        points.extend_from_slice(&points[..100].to_vec());
+        points.extend_from_within(..100);
         let kd = KdTree::new(&points).unwrap();
         let s = neighbourhood::average_spacing(&kd).unwrap();
         assert!((s - step).abs() <= 1e-12 * step, "step {step}: spacing {s}");

@@ -313,7 +313,9 @@ pub fn compute(
             if progress.is_cancelled() {
                 return Err(NeighbourhoodError::Cancelled);
             }
-            let mut chunk = Chunk { starts: Vec::with_capacity(ids.len() + 1), entries: Vec::new() };
+            let expected = if k == usize::MAX { 16 } else { k.min(64) };
+            let mut chunk =
+                Chunk { starts: Vec::with_capacity(ids.len() + 1), entries: Vec::with_capacity(ids.len() * expected) };
             chunk.starts.push(0);
             let mut nb = Vec::new();
             for &i in ids {
@@ -339,11 +341,18 @@ pub fn compute(
         let c = &chunks[r / CHUNK];
         &c.entries[c.starts[r % CHUNK]..c.starts[r % CHUNK + 1]]
     };
-    let mut offsets = Vec::with_capacity(n + 1);
-    offsets.push(0);
-    for i in 0..n {
-        offsets.push(offsets[i] + entries_of(i).len());
-    }
+    let uniform = k != usize::MAX && chunks.iter().all(|c| c.entries.len() == k * (c.starts.len() - 1));
+    let offsets: Vec<usize> = if uniform {
+        // The common case (kNN without a radius): every point has exactly k neighbours.
+        (0..=n).map(|i| i * k).collect()
+    } else {
+        let mut offsets = Vec::with_capacity(n + 1);
+        offsets.push(0);
+        for i in 0..n {
+            offsets.push(offsets[i] + entries_of(i).len());
+        }
+        offsets
+    };
     let total = offsets[n];
     let mut indices = vec![0u32; total];
     let mut distances = vec![0f64; total];

@@ -25,7 +25,7 @@ use super::{check_points, Neighbour, SpatialError, SpatialIndex};
 use crate::types::Point3;
 
 /// Largest number of points in a leaf (unless all its points are identical).
-const BUCKET: usize = 12;
+const BUCKET: usize = 16;
 /// Subtrees with more points than this are built in parallel.
 const PARALLEL_BUILD: usize = 1 << 15;
 /// Up to this `k` the best-k list is a sorted array; above it, a binary heap.
@@ -68,7 +68,7 @@ pub struct KdTree {
     /// The points in their original order (what [`SpatialIndex::points`] returns).
     original: Vec<Point3>,
     /// The points in tree order.
-    points: Vec<Point3>,
+    leaf_points: Vec<Point3>,
     /// Original index of each point in tree order.
     ids: Vec<u32>,
     /// Nodes; the root is node 0 (absent when there are no points).
@@ -86,7 +86,7 @@ impl KdTree {
         let mut entries: Vec<(Point3, u32)> = points.iter().enumerate().map(|(i, p)| (*p, i as u32)).collect();
         let nodes = if entries.is_empty() { Vec::new() } else { build_parallel(&mut entries, 0) };
         let (reordered, ids) = entries.into_iter().unzip();
-        Ok(Self { original: points.to_vec(), points: reordered, ids, nodes })
+        Ok(Self { original: points.to_vec(), leaf_points: reordered, ids, nodes })
     }
 
     /// Number of nodes (leaves and internal nodes); for diagnostics.
@@ -114,7 +114,7 @@ impl KdTree {
         }
         if n.left == NONE {
             for j in n.start as usize..n.end as usize {
-                let distance_squared = (self.points[j] - q).length_squared();
+                let distance_squared = (self.leaf_points[j] - q).length_squared();
                 if distance_squared <= max2 {
                     let index = self.ids[j];
                     if index != exclude {
@@ -131,8 +131,25 @@ impl KdTree {
     fn knn_small(&self, node: usize, q: Point3, best: &mut SortedBest<'_>, exclude: u32) {
         let n = &self.nodes[node];
         if n.left == NONE {
-            for j in n.start as usize..n.end as usize {
-                let d2 = (self.points[j] - q).length_squared();
+            let (start, end) = (n.start as usize, n.end as usize);
+            if end - start <= BUCKET {
+                // Distances first (independent, so they pipeline), then the bounded insertions.
+                let mut d = [0.0f64; BUCKET];
+                for (slot, p) in d.iter_mut().zip(&self.leaf_points[start..end]) {
+                    *slot = (*p - q).length_squared();
+                }
+                for (j, &d2) in (start..end).zip(&d) {
+                    if d2 <= best.bound {
+                        let index = self.ids[j];
+                        if index != exclude {
+                            best.push(d2, index);
+                        }
+                    }
+                }
+                return;
+            }
+            for j in start..end {
+                let d2 = (self.leaf_points[j] - q).length_squared();
                 if d2 <= best.bound {
                     let index = self.ids[j];
                     if index != exclude {
@@ -158,7 +175,7 @@ impl KdTree {
         let n = &self.nodes[node];
         if n.left == NONE {
             for j in n.start as usize..n.end as usize {
-                let d2 = (self.points[j] - q).length_squared();
+                let d2 = (self.leaf_points[j] - q).length_squared();
                 if d2 <= best.bound {
                     let index = self.ids[j];
                     if index != exclude {
@@ -193,7 +210,7 @@ impl SpatialIndex for KdTree {
         }
         let max2 = max_distance * max_distance;
         let exclude = exclude.unwrap_or(NONE);
-        if k >= self.points.len() {
+        if k >= self.leaf_points.len() {
             // Every point within the limit qualifies.
             self.collect_within(0, query, max2, exclude, out);
             out.sort_unstable_by(Neighbour::cmp_key);
@@ -248,18 +265,22 @@ impl SortedBest<'_> {
     #[inline]
     fn push(&mut self, d2: f64, index: u32) {
         let list = &mut *self.list;
-        if list.len() == self.k {
-            let last = list[self.k - 1];
+        let mut pos = list.len();
+        if pos == self.k {
+            let last = list[pos - 1];
             if !precedes(d2, index, last.distance_squared, last.index) {
                 return;
             }
-            list.pop();
+            pos -= 1;
+        } else {
+            list.push(Neighbour { index, distance_squared: d2 });
         }
-        let mut pos = list.len();
+        // Shift larger entries up one slot, then drop the candidate into the gap.
         while pos > 0 && precedes(d2, index, list[pos - 1].distance_squared, list[pos - 1].index) {
+            list[pos] = list[pos - 1];
             pos -= 1;
         }
-        list.insert(pos, Neighbour { index, distance_squared: d2 });
+        list[pos] = Neighbour { index, distance_squared: d2 };
         if list.len() == self.k {
             self.bound = list[self.k - 1].distance_squared;
         }
@@ -408,7 +429,7 @@ mod tests {
         }
         for n in &tree.nodes {
             for j in n.start as usize..n.end as usize {
-                let p = tree.points[j];
+                let p = tree.leaf_points[j];
                 assert!(p.cmpge(n.min).all() && p.cmple(n.max).all());
                 assert_eq!(p, pts[tree.ids[j] as usize]);
             }

@@ -84,7 +84,7 @@ impl Cell {
 #[derive(Clone, Debug)]
 pub struct Octree {
     original: Vec<Point3>,
-    points: Vec<Point3>,
+    leaf_points: Vec<Point3>,
     ids: Vec<u32>,
     cells: Vec<Cell>,
     params: OctreeParams,
@@ -115,7 +115,7 @@ impl Octree {
             build(&mut entries, 0, center, side, 0, &params, &mut cells);
         }
         let (reordered, ids) = entries.into_iter().unzip();
-        Ok(Self { original: points.to_vec(), points: reordered, ids, cells, params })
+        Ok(Self { original: points.to_vec(), leaf_points: reordered, ids, cells, params })
     }
 
     /// The parameters the tree was built with (granularity clamped to at least 1).
@@ -148,7 +148,7 @@ impl Octree {
         }
         if c.is_leaf() {
             for j in c.start as usize..c.end as usize {
-                let distance_squared = (self.points[j] - q).length_squared();
+                let distance_squared = (self.leaf_points[j] - q).length_squared();
                 if distance_squared <= max2 && self.ids[j] != exclude {
                     out.push(Neighbour { index: self.ids[j], distance_squared });
                 }
@@ -170,7 +170,7 @@ impl Octree {
         }
         if c.is_leaf() {
             for j in c.start as usize..c.end as usize {
-                if (self.points[j] - q).length_squared() <= max2 && self.ids[j] != exclude {
+                if (self.leaf_points[j] - q).length_squared() <= max2 && self.ids[j] != exclude {
                     *count += 1;
                 }
             }
@@ -299,7 +299,10 @@ impl SpatialIndex for Octree {
         }
         let r2 = loop {
             let r2 = r * r;
-            if !(r2 < max2) || !(r < far) {
+            // Stop growing once the ball reaches the limit or covers every point (also when a
+            // comparison is with NaN).
+            let less = |a: f64, b: f64| a.partial_cmp(&b) == Some(std::cmp::Ordering::Less);
+            if !less(r2, max2) || !less(r, far) {
                 break max2;
             }
             let mut count = 0;
@@ -351,7 +354,7 @@ mod tests {
             }
             let h = Point3::splat(c.side * 0.5);
             for j in c.start as usize..c.end as usize {
-                let p = tree.points[j];
+                let p = tree.leaf_points[j];
                 assert!(p.cmpge(c.min).all() && p.cmple(c.max).all());
                 assert!(p.cmpge(c.center - h).all() && p.cmple(c.center + h).all());
             }
