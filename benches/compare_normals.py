@@ -67,6 +67,7 @@ def worker(argv):
     if op == "o3d_knn":
         pts = np.asarray(pcd.points)
         tp = o3d.core.Tensor.from_numpy(pts)
+        c = time.process_time()
         t = time.perf_counter()
         nns = o3d.core.nns.NearestNeighborSearch(tp)
         if not nns.knn_index():
@@ -74,7 +75,7 @@ def worker(argv):
         t1 = time.perf_counter()
         idx, d2 = nns.knn_search(tp, k + 1)
         t2 = time.perf_counter()
-        info.update(build_s=t1 - t, query_s=t2 - t1, core_s=t2 - t)
+        info.update(build_s=t1 - t, query_s=t2 - t1, core_s=t2 - t, core_cpu_s=time.process_time() - c)
         # Check: the k-th neighbour distance (self excluded) of a few points against brute force.
         d2 = d2.numpy()
         idx = idx.numpy()
@@ -86,6 +87,7 @@ def worker(argv):
             bad += int(abs(row[k - 1] - ref) > 1e-12 * max(ref, 1e-300))
         info["check"] = {"points": len(sample), "kth_distance_mismatch": bad}
     elif op in ("o3d_normals", "o3d_orient"):
+        c = time.process_time()
         t = time.perf_counter()
         pcd.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(knn=k))
         t1 = time.perf_counter()
@@ -94,6 +96,7 @@ def worker(argv):
             pcd.orient_normals_consistent_tangent_plane(k)
             info["orient_s"] = time.perf_counter() - t1
         info["core_s"] = time.perf_counter() - t
+        info["core_cpu_s"] = time.process_time() - c  # CPU time of all threads during the core calls
         o3d.io.write_point_cloud(out, pcd)
     else:
         raise SystemExit("unknown worker op " + op)
@@ -381,7 +384,10 @@ def summarize(rounds):
                                 "ratio_open3d": ratio("o3d_orient.estimate_plus_orient_s",
                                                       "pw_orient.estimate_plus_orient_s")},
         "process": {op: {"wall_s": m(op, "process.wall_s"), "peak_rss_mb": m(op, "process.peak_rss_mb"),
-                         "cpu_per_wall": m(op, "process.cpu_per_wall")} for op in OPS},
+                         "cpu_per_wall": m(op, "process.cpu_per_wall"),
+                         "core_cpu_per_wall": med([rd[op]["core_cpu_s"] / rd[op]["core_s"] for rd in rounds
+                                                   if rd.get(op, {}).get("core_cpu_s") and rd[op].get("core_s")])}
+                    for op in OPS},
     }
     return s
 
@@ -443,10 +449,11 @@ def markdown(meta, s, rounds):
         L.append("PCL / pointweave (normals) = %.2f; PCL column = the tool's own \"Computed normals\" time; "
                  "whole `pcl_normal_estimation` process: %s s." % (n["ratio_pcl"], fmt(n.get("pcl_binary_wall"))))
     L.append("")
-    L.append("Whole processes (median wall time incl. start-up, reading and writing; peak RSS; CPU time / wall):")
+    L.append("Whole processes (median wall time incl. start-up, reading and writing; peak RSS; CPU time / wall "
+             "of the whole process and, for Open3D, of the core calls alone):")
     L.append("")
-    L.append("| process | wall s | peak RSS MB | CPU/wall |")
-    L.append("|---|---|---|---|")
+    L.append("| process | wall s | peak RSS MB | CPU/wall | core CPU/wall |")
+    L.append("|---|---|---|---|---|")
     names = {"o3d_knn": "Open3D kNN (python3 + open3d)", "o3d_normals": "Open3D estimate_normals",
              "o3d_orient": "Open3D estimate + orient", "pcl_normals": "pcl_normal_estimation",
              "pw_knn": "bench_driver knn (pointweave and kiddo)", "pw_normals": "pointweave normals --orient none",
@@ -455,8 +462,9 @@ def markdown(meta, s, rounds):
         p = s["process"][op]
         if p["wall_s"] is None:
             continue
-        L.append("| %s | %s | %.0f | %.2f |" % (names[op], fmt(p["wall_s"]), p["peak_rss_mb"] or 0,
-                                                p["cpu_per_wall"] or 0))
+        cc = p.get("core_cpu_per_wall")
+        L.append("| %s | %s | %.0f | %.2f | %s |" % (names[op], fmt(p["wall_s"]), p["peak_rss_mb"] or 0,
+                                                     p["cpu_per_wall"] or 0, ("%.2f" % cc) if cc else "—"))
     fails = sorted({op for rd in rounds for op, e in rd.items()
                     if e.get("process", {}).get("error") or e.get("process", {}).get("timeout")})
     if fails:
