@@ -251,11 +251,9 @@ fn run_knn(o: &KnnOptions) -> Result<serde_json::Value, String> {
             indices.par_chunks_mut(k).zip(distances.par_chunks_mut(k)).enumerate().with_min_len(1024).for_each(
                 |(i, (idx, dist))| {
                     let res = tree.query(&arrays[i]).nearest_n::<SquaredEuclidean<f64>>(kq).execute();
-                    let mut m = 0;
-                    for item in res.iter().filter(|r| r.item as usize != i).take(k) {
+                    for (m, item) in res.iter().filter(|r| r.item as usize != i).take(k).enumerate() {
                         idx[m] = item.item;
                         dist[m] = item.distance.sqrt();
-                        m += 1;
                     }
                 },
             );
