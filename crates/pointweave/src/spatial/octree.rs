@@ -4,7 +4,7 @@
 //!
 //! kNN by adaptive radius: descend to the deepest cell containing the query, estimate the radius
 //! whose ball holds `k` points at that cell's density, `r = side · (3k / (4π m))^(1/3)` for `m`
-//! points in a cell of side `side`; double `r` until at least `k` points (other than the excluded
+//! points in a cell of side `side` (times 1.5, so that one pass usually suffices); double `r` until at least `k` points (other than the excluded
 //! one) lie within it, then run a final ball query and keep the `k` best. Because every point
 //! outside the ball is farther than every point inside, the result equals the exact kNN, so it
 //! matches [`BruteForce`](super::BruteForce) exactly (same distance expression, same
@@ -21,6 +21,12 @@ use super::kdtree::box_distance_squared;
 use super::{check_points, Neighbour, SpatialError, SpatialIndex};
 use crate::types::{Aabb, Point3};
 
+/// The initial kNN radius is this multiple of the density estimate (a ball expected to hold
+/// about `1.5³ k ≈ 3.4 k` points, so that most queries need a single count pass).
+const INITIAL_RADIUS_FACTOR: f64 = 1.5;
+/// The radius grows by this factor while the ball holds fewer than `k` points (the thesis
+/// doubles it).
+const RADIUS_GROWTH: f64 = 2.0;
 /// "No child" and "no excluded index".
 const NONE: u32 = u32::MAX;
 
@@ -57,11 +63,13 @@ struct Cell {
     /// Child cell per octant (bit 0: x ≥ centre, bit 1: y, bit 2: z), or [`NONE`]. All [`NONE`]
     /// for a leaf.
     children: [u32; 8],
+    /// Whether the cell has no children.
+    leaf: bool,
 }
 
 impl Cell {
     fn is_leaf(&self) -> bool {
-        self.children.iter().all(|&c| c == NONE)
+        self.leaf
     }
 
     fn count(&self) -> usize {
@@ -197,7 +205,7 @@ impl Octree {
             cell = next as usize;
         }
         let c = &self.cells[cell];
-        c.side * (3.0 * k as f64 / (4.0 * std::f64::consts::PI * c.count() as f64)).cbrt()
+        INITIAL_RADIUS_FACTOR * c.side * (3.0 * k as f64 / (4.0 * std::f64::consts::PI * c.count() as f64)).cbrt()
     }
 }
 
@@ -248,6 +256,7 @@ fn build(
         start: offset as u32,
         end: (offset + entries.len()) as u32,
         children: [NONE; 8],
+        leaf: true,
     });
     if entries.len() <= params.granularity || depth >= params.max_depth || min == max {
         return me as u32;
@@ -274,6 +283,7 @@ fn build(
         let child_center = center + Point3::new(sign(1), sign(2), sign(4));
         let child = build(&mut entries[a..b], offset + a, child_center, side * 0.5, depth + 1, params, cells);
         cells[me].children[octant] = child;
+        cells[me].leaf = false;
     }
     me as u32
 }
@@ -310,7 +320,7 @@ impl SpatialIndex for Octree {
             if count >= k {
                 break r2;
             }
-            r *= 2.0;
+            r *= RADIUS_GROWTH;
         };
         self.collect_within(0, query, r2, exclude, out);
         if out.len() > k {
