@@ -4,11 +4,12 @@
 //!
 //! kNN by adaptive radius: descend to the deepest cell containing the query, estimate the radius
 //! whose ball holds `k` points at that cell's density, `r = side · (3k / (4π m))^(1/3)` for `m`
-//! points in a cell of side `side` (times 1.5, so that one pass usually suffices); double `r` until at least `k` points (other than the excluded
-//! one) lie within it, then run a final ball query and keep the `k` best. Because every point
-//! outside the ball is farther than every point inside, the result equals the exact kNN, so it
-//! matches [`BruteForce`](super::BruteForce) exactly (same distance expression, same
-//! `(distance_squared, index)` order, same `max_distance` limit).
+//! points in a cell of side `side` (times 1.5, so that one pass usually suffices); double `r`
+//! until at least `k` points (other than the excluded one) lie within it, then run a final ball
+//! query and keep the `k` best. Because every point outside the ball is farther than every point
+//! inside, the result equals the exact kNN, so it matches [`BruteForce`](super::BruteForce)
+//! exactly (same distance expression, same `(distance_squared, index)` order, same
+//! `max_distance` limit).
 //!
 //! Pruning uses the tight bounding box of each cell's points with the same rounding-safe box
 //! distance as the [`KdTree`](super::KdTree). Failure modes: clusters of more than `n_g`
