@@ -228,7 +228,7 @@ mod real_models {
 
     /// Vertices and area-weighted vertex normals, flipped if the mesh is inward-oriented
     /// (negative signed volume).
-    fn vertex_cloud(path: &std::path::Path) -> (Vec<Point3>, Vec<Vector3>) {
+    pub(super) fn vertex_cloud(path: &std::path::Path) -> (Vec<Point3>, Vec<Vector3>) {
         let data = pointweave::io::read(path).expect("read mesh");
         let v = data.cloud.positions;
         let mut normals = vec![Vector3::ZERO; v.len()];
@@ -286,5 +286,55 @@ mod real_models {
         // Measured: k = 6 gives 99.8% outward; the default k = 16 gives 98.6% (guarded at 98%).
         check_model("cgal/data/meshes/elephant.off", 6, 0.995);
         check_model("cgal/data/meshes/elephant.off", 16, 0.98);
+    }
+}
+
+/// Figures of every shape under the variants of the defaults (run with `--ignored --nocapture`;
+/// the real models need `POINTWEAVE_DATA`). The numbers are quoted in the `normals` module docs.
+#[test]
+#[ignore = "report: prints a table"]
+fn report_variants() {
+    use pointweave::normals::PcaScale;
+    let mut shapes_: Vec<(String, Vec<Point3>, Vec<Vector3>)> = Vec::new();
+    let s = shapes::sphere(20_000, 1.0, SEED_SPHERE);
+    shapes_.push(("sphere 20k".into(), s.points.clone(), s.normals.clone()));
+    let t = shapes::torus(20_000, 1.0, 0.5, SEED_TORUS);
+    shapes_.push(("torus 20k".into(), t.points, t.normals));
+    let ns = shapes::add_noise(&s, 0.002, SEED_NOISE);
+    shapes_.push(("noisy sphere".into(), ns.points, ns.normals));
+    if let Some(dir) = std::env::var_os("POINTWEAVE_DATA") {
+        for m in ["bunny00", "elephant"] {
+            let path = std::path::PathBuf::from(&dir).join(format!("cgal/data/meshes/{m}.off"));
+            let (p, n) = real_models::vertex_cloud(&path);
+            let keep: Vec<usize> = (0..p.len()).filter(|&i| n[i] != Vector3::ZERO).collect();
+            // Orphan vertices (no faces) are kept in the cloud but not scored: score via NaN-free subset.
+            shapes_.push((m.into(), p, keep.iter().map(|&i| n[i]).collect()));
+            shapes_.last_mut().unwrap().2 = n;
+        }
+    }
+    for (name, points, reference) in &shapes_ {
+        for k in [16usize, 24] {
+            for scale in [PcaScale::Full, PcaScale::Adaptive] {
+                for primary in [6usize, 8, 10, 16] {
+                    let params = NormalParams {
+                        neighbourhood: Neighbourhood::Knn { k },
+                        scale,
+                        orientation: Orientation::Mst { k: None, primary_k: Some(primary) },
+                    };
+                    let r = run(points, &params);
+                    let keep: Vec<usize> = (0..points.len()).filter(|&i| reference[i] != Vector3::ZERO).collect();
+                    let est: Vec<Vector3> = keep.iter().map(|&i| r.normals()[i]).collect();
+                    let refn: Vec<Vector3> = keep.iter().map(|&i| reference[i]).collect();
+                    let f = figures(&est, &refn);
+                    let used = r.pca.neighbours_used.iter().map(|&u| u as f64).sum::<f64>() / points.len() as f64;
+                    println!(
+                        "{name:>12} k {k:2} {scale:?} primary {primary:2}: mean {:.3}° max {:.1}° outward {:.3}% (used {used:.1})",
+                        f.mean_unoriented_deg,
+                        f.max_unoriented_deg,
+                        100.0 * f.outward
+                    );
+                }
+            }
+        }
     }
 }

@@ -22,8 +22,11 @@
 pub mod orient;
 pub mod pca;
 
-pub use orient::{orient_mst, orient_towards_viewpoint, OrientationReport, ViewpointReport};
-pub use pca::{pca_normals, pca_normals_with_progress, LocalFrame, NormalFlag, PcaNormals};
+pub use orient::{orient_mst, orient_mst_with_primary, orient_towards_viewpoint, OrientationReport, ViewpointReport};
+pub use pca::{
+    pca_normals, pca_normals_scaled, pca_normals_with_progress, LocalFrame, NormalFlag, PcaNormals, PcaScale,
+    ADAPTIVE_SIZES,
+};
 
 use std::time::Instant;
 
@@ -35,6 +38,10 @@ use crate::types::{Point3, Vector3};
 
 /// Largest automatic orientation `k` ([`Orientation::Mst`] with `k: None`).
 pub const MAX_AUTO_ORIENTATION_K: usize = 16;
+
+/// Default primary neighbours of the orientation graph ([`Orientation::Mst`] with
+/// `primary_k: None`).
+pub const DEFAULT_PRIMARY_K: usize = 6;
 
 /// How to orient the PCA normals.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -48,6 +55,10 @@ pub enum Orientation {
         /// [`MAX_AUTO_ORIENTATION_K`]); a kNN neighbourhood with at least this many neighbours is
         /// reused, otherwise a kNN query is made.
         k: Option<usize>,
+        /// Primary neighbours per point ([`orient_mst_with_primary`]): edges to the first
+        /// `primary_k` neighbours build the tree, the others of the `k`-graph only connect what
+        /// they leave apart. `None` (the default): [`DEFAULT_PRIMARY_K`].
+        primary_k: Option<usize>,
     },
     /// Towards a viewpoint ([`orient_towards_viewpoint`]), in the units of the coordinates.
     Viewpoint(Point3),
@@ -55,7 +66,7 @@ pub enum Orientation {
 
 impl Default for Orientation {
     fn default() -> Self {
-        Orientation::Mst { k: None }
+        Orientation::Mst { k: None, primary_k: None }
     }
 }
 
@@ -64,6 +75,8 @@ impl Default for Orientation {
 pub struct NormalParams {
     /// Neighbourhood used for PCA. Default `Knn { k: 16 }`.
     pub neighbourhood: Neighbourhood,
+    /// Which part of each neighbourhood the plane is fitted to. Default [`PcaScale::Adaptive`].
+    pub scale: PcaScale,
     /// Orientation step. Default `Mst { k: None }`.
     pub orientation: Orientation,
 }
@@ -247,8 +260,11 @@ fn check_input(points: &[Point3], params: &NormalParams) -> Result<(), NormalsEr
     if points.iter().all(|p| *p == points[0]) {
         return Err(NormalsError::AllIdentical { points: points.len() });
     }
-    if let Orientation::Mst { k: Some(0) } = params.orientation {
+    if let Orientation::Mst { k: Some(0), .. } = params.orientation {
         return Err(NormalsError::InvalidParameter("orientation k must be at least 1".into()));
+    }
+    if let Orientation::Mst { primary_k: Some(0), .. } = params.orientation {
+        return Err(NormalsError::InvalidParameter("orientation primary_k must be at least 1".into()));
     }
     Ok(())
 }
@@ -299,7 +315,7 @@ pub fn estimate_normals_with_index(
     timings.neighbourhood_seconds = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let mut pca = pca_normals_with_progress(points, &neighbourhoods, progress)?;
+    let mut pca = pca_normals_scaled(points, &neighbourhoods, params.scale, progress)?;
     timings.pca_seconds = t.elapsed().as_secs_f64();
     let [ok, too_few, collinear, coincident] = pca.flag_counts();
     if ok == 0 {
@@ -314,7 +330,7 @@ pub fn estimate_normals_with_index(
             timings.orientation_seconds = t.elapsed().as_secs_f64();
             OrientationOutcome::Viewpoint(r)
         }
-        Orientation::Mst { k } => {
+        Orientation::Mst { k, primary_k } => {
             let own_k = match params.neighbourhood {
                 Neighbourhood::Knn { k } => Some(k),
                 _ => None,
@@ -344,7 +360,7 @@ pub fn estimate_normals_with_index(
             }
             let t = Instant::now();
             progress.start("orient normals", 0);
-            let r = orient_mst(points, &mut pca.normals, graph)?;
+            let r = orient_mst_with_primary(points, &mut pca.normals, graph, primary_k.unwrap_or(DEFAULT_PRIMARY_K))?;
             progress.finish();
             timings.orientation_seconds = t.elapsed().as_secs_f64();
             OrientationOutcome::Mst(r)
@@ -380,7 +396,7 @@ mod tests {
         bad[7].y = f64::INFINITY;
         assert_eq!(estimate_normals(&bad, &p, &NoProgress).unwrap_err(), NormalsError::NonFinite { point: 7 });
         let grid: Vec<Point3> = (0..100).map(|i| Point3::new((i % 10) as f64, (i / 10) as f64, 0.0)).collect();
-        let zero_k = NormalParams { orientation: Orientation::Mst { k: Some(0) }, ..p };
+        let zero_k = NormalParams { orientation: Orientation::Mst { k: Some(0), primary_k: None }, ..p };
         assert!(matches!(estimate_normals(&grid, &zero_k, &NoProgress), Err(NormalsError::InvalidParameter(_))));
         let cancel = CancelFlag::default();
         cancel.cancel();
@@ -391,11 +407,12 @@ mod tests {
     fn truncation_and_separate_orientation_graph() {
         let grid: Vec<Point3> = (0..100).map(|i| Point3::new((i % 10) as f64, (i / 10) as f64, 0.0)).collect();
         for params in [
-            NormalParams { neighbourhood: Neighbourhood::Knn { k: 20 }, orientation: Orientation::Mst { k: None } },
-            NormalParams { neighbourhood: Neighbourhood::Knn { k: 8 }, orientation: Orientation::Mst { k: Some(12) } },
+            NormalParams { neighbourhood: Neighbourhood::Knn { k: 20 }, orientation: Orientation::Mst { k: None, primary_k: None }, ..Default::default() },
+            NormalParams { neighbourhood: Neighbourhood::Knn { k: 8 }, orientation: Orientation::Mst { k: Some(12), primary_k: None }, ..Default::default() },
             NormalParams {
                 neighbourhood: Neighbourhood::Ball { radius: neighbourhood::Length::Absolute(1.5) },
-                orientation: Orientation::Mst { k: None },
+                orientation: Orientation::Mst { k: None, primary_k: None },
+                ..Default::default()
             },
         ] {
             let r = estimate_normals(&grid, &params, &NoProgress).unwrap();

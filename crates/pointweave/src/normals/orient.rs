@@ -156,6 +156,28 @@ pub fn orient_mst(
     normals: &mut [Vector3],
     graph: &Neighbourhoods,
 ) -> Result<OrientationReport, NormalsError> {
+    orient_mst_with_primary(points, normals, graph, usize::MAX)
+}
+
+/// Added to the weight of a secondary edge (see [`orient_mst_with_primary`]); larger than any
+/// primary weight (at most 2), so Kruskal takes every useful primary edge first.
+const SECONDARY_OFFSET: f64 = 4.0;
+
+/// [`orient_mst`] where only the edges between a point and its first `primary_k` neighbours
+/// (of either endpoint's list) are *primary*; the other edges of `graph` are taken into the tree
+/// only where the primary edges leave parts unconnected (their weight is offset by a constant
+/// larger than any primary weight, so the forest is a minimum spanning forest of the primary
+/// graph, joined by the lightest secondary edges). The components are those of the whole
+/// `graph`. `primary_k ≥` the neighbourhood size is [`orient_mst`].
+///
+/// # Errors
+/// As [`orient_mst`].
+pub fn orient_mst_with_primary(
+    points: &[Point3],
+    normals: &mut [Vector3],
+    graph: &Neighbourhoods,
+    primary_k: usize,
+) -> Result<OrientationReport, NormalsError> {
     check_lengths(points, normals)?;
     let n = points.len();
     if graph.len() != n {
@@ -176,13 +198,22 @@ pub fn orient_mst(
         .map(|c| {
             let mut out = Vec::new();
             for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                for &j in graph.of(i) {
+                for (rank, &j) in graph.of(i).iter().enumerate() {
                     let ju = j as usize;
-                    if ju == i || (ju < i && graph.of(ju).contains(&(i as u32))) {
+                    if ju == i {
                         continue;
                     }
+                    let back = graph.of(ju).iter().position(|&x| x as usize == i);
+                    if ju < i && back.is_some() {
+                        continue;
+                    }
+                    let primary = rank < primary_k || back.is_some_and(|r| r < primary_k);
                     let (a, b) = if i < ju { (i, ju) } else { (ju, i) };
-                    out.push(WeightedEdge { i: a as u32, j: b as u32, weight: edge_weight(points, normals_ro, a, b) });
+                    let mut weight = edge_weight(points, normals_ro, a, b);
+                    if !primary {
+                        weight += SECONDARY_OFFSET;
+                    }
+                    out.push(WeightedEdge { i: a as u32, j: b as u32, weight });
                 }
             }
             out

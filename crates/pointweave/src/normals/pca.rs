@@ -32,6 +32,26 @@ pub const MIN_NEIGHBOURS: usize = 2;
 /// coordinate (or exactly zero) is [`NormalFlag::Coincident`]: its points differ only by rounding.
 pub const COINCIDENT_RELATIVE: f64 = 1e-12;
 
+/// Candidate neighbourhood sizes (neighbours, centre not counted) of [`PcaScale::Adaptive`]; the
+/// whole neighbourhood is always a candidate too.
+pub const ADAPTIVE_SIZES: [usize; 4] = [6, 8, 12, 16];
+
+/// Which part of each point's neighbourhood the plane is fitted to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum PcaScale {
+    /// The whole neighbourhood.
+    Full,
+    /// Per point, the prefix of the (distance-sorted) neighbourhood, among the sizes of
+    /// [`ADAPTIVE_SIZES`] smaller than the neighbourhood and the whole neighbourhood, whose fit
+    /// has the smallest surface variation `λ0/(λ0+λ1+λ2)` (the larger size on ties; only fits
+    /// flagged [`NormalFlag::Ok`] compete). A standard scale-selection rule (Pauly et al. 2002):
+    /// where the neighbourhood reaches across a thin part or a strongly curved region the
+    /// variation grows and a smaller prefix wins; under noise the variation of small prefixes
+    /// is larger and the bigger ones win.
+    #[default]
+    Adaptive,
+}
+
 /// Quality of one point's PCA normal.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum NormalFlag {
@@ -81,6 +101,9 @@ pub struct PcaNormals {
     pub planarity: Vec<f64>,
     /// Quality flag of each normal.
     pub flags: Vec<NormalFlag>,
+    /// Number of neighbours (centre not counted) the plane was fitted to: the whole
+    /// neighbourhood for [`PcaScale::Full`], the chosen prefix for [`PcaScale::Adaptive`].
+    pub neighbours_used: Vec<u32>,
 }
 
 impl PcaNormals {
@@ -117,6 +140,19 @@ struct PointPca {
     tangent1: Vector3,
     eigenvalues: [f64; 3],
     flag: NormalFlag,
+    used: u32,
+}
+
+impl PointPca {
+    fn surface_variation(&self) -> f64 {
+        let [l0, l1, l2] = self.eigenvalues;
+        let sum = l0 + l1 + l2;
+        if sum > 0.0 {
+            l0 / sum
+        } else {
+            0.0
+        }
+    }
 }
 
 /// The unit vector orthogonal to the unit vector `t` nearest the coordinate axis least aligned
@@ -134,14 +170,42 @@ fn orthogonal_to(t: Vector3) -> Vector3 {
 }
 
 fn line_fallback(direction: Vector3, eigenvalues: [f64; 3], flag: NormalFlag) -> PointPca {
-    PointPca { normal: orthogonal_to(direction), tangent1: direction, eigenvalues, flag }
+    PointPca { normal: orthogonal_to(direction), tangent1: direction, eigenvalues, flag, used: 0 }
 }
 
 fn coincident_fallback(eigenvalues: [f64; 3], flag: NormalFlag) -> PointPca {
-    PointPca { normal: Vector3::Z, tangent1: Vector3::X, eigenvalues, flag }
+    PointPca { normal: Vector3::Z, tangent1: Vector3::X, eigenvalues, flag, used: 0 }
 }
 
 fn point_pca(points: &[Point3], i: usize, neighbours: &[u32]) -> PointPca {
+    let mut r = point_pca_raw(points, i, neighbours);
+    r.used = neighbours.len() as u32;
+    r
+}
+
+/// [`PcaScale::Adaptive`] for one point (see there).
+fn point_pca_adaptive(points: &[Point3], i: usize, neighbours: &[u32]) -> PointPca {
+    let full = point_pca(points, i, neighbours);
+    let mut best = full;
+    let mut best_sv = if full.flag == NormalFlag::Ok { full.surface_variation() } else { f64::INFINITY };
+    for &k in ADAPTIVE_SIZES.iter().rev() {
+        if k >= neighbours.len() {
+            continue;
+        }
+        let r = point_pca(points, i, &neighbours[..k]);
+        if r.flag != NormalFlag::Ok {
+            continue;
+        }
+        let sv = r.surface_variation();
+        if sv < best_sv {
+            best = r;
+            best_sv = sv;
+        }
+    }
+    best
+}
+
+fn point_pca_raw(points: &[Point3], i: usize, neighbours: &[u32]) -> PointPca {
     let centre = points[i];
     let m = (neighbours.len() + 1) as f64;
     let mut sum = Vector3::ZERO;
@@ -180,7 +244,7 @@ fn point_pca(points: &[Point3], i: usize, neighbours: &[u32]) -> PointPca {
     if values[1] < COLLINEAR_RATIO * values[2] {
         return line_fallback(eig.vectors[2], values, NormalFlag::Collinear);
     }
-    PointPca { normal: eig.vectors[0], tangent1: eig.vectors[2], eigenvalues: values, flag: NormalFlag::Ok }
+    PointPca { normal: eig.vectors[0], tangent1: eig.vectors[2], eigenvalues: values, flag: NormalFlag::Ok, used: 0 }
 }
 
 /// Points per parallel chunk (progress and cancellation granularity).
@@ -224,6 +288,22 @@ pub fn pca_normals_with_progress(
     neighbourhoods: &Neighbourhoods,
     progress: &dyn Progress,
 ) -> Result<PcaNormals, NormalsError> {
+    pca_normals_scaled(points, neighbourhoods, PcaScale::Full, progress)
+}
+
+/// [`pca_normals_with_progress`] with a choice of [`PcaScale`]: [`PcaScale::Full`] is
+/// [`pca_normals`], [`PcaScale::Adaptive`] fits up to `ADAPTIVE_SIZES.len() + 1` prefixes per
+/// point and keeps the flattest (about 3× the cost for `k = 16`). Bitwise identical for any
+/// number of threads.
+///
+/// # Errors
+/// As [`pca_normals_with_progress`].
+pub fn pca_normals_scaled(
+    points: &[Point3],
+    neighbourhoods: &Neighbourhoods,
+    scale: PcaScale,
+    progress: &dyn Progress,
+) -> Result<PcaNormals, NormalsError> {
     let n = points.len();
     if neighbourhoods.len() != n {
         return Err(NormalsError::NeighbourhoodMismatch { points: n, neighbourhoods: neighbourhoods.len() });
@@ -243,7 +323,10 @@ pub fn pca_normals_with_progress(
                 return Err(NormalsError::Cancelled);
             }
             let range = c * CHUNK..((c + 1) * CHUNK).min(n);
-            let out: Vec<PointPca> = range.map(|i| point_pca(points, i, neighbourhoods.of(i))).collect();
+            let out: Vec<PointPca> = match scale {
+                PcaScale::Full => range.map(|i| point_pca(points, i, neighbourhoods.of(i))).collect(),
+                PcaScale::Adaptive => range.map(|i| point_pca_adaptive(points, i, neighbourhoods.of(i))).collect(),
+            };
             progress.advance(out.len() as u64);
             Ok(out)
         })
@@ -255,6 +338,7 @@ pub fn pca_normals_with_progress(
         surface_variation: Vec::with_capacity(n),
         planarity: Vec::with_capacity(n),
         flags: Vec::with_capacity(n),
+        neighbours_used: Vec::with_capacity(n),
     };
     for chunk in chunks {
         for p in chunk? {
@@ -266,6 +350,7 @@ pub fn pca_normals_with_progress(
             result.surface_variation.push(if sum > 0.0 { l0 / sum } else { 0.0 });
             result.planarity.push(if l2 > 0.0 { (l1 - l0) / l2 } else { 0.0 });
             result.flags.push(p.flag);
+            result.neighbours_used.push(p.used);
         }
     }
     progress.finish();
