@@ -15,13 +15,15 @@ and compares, per mesh:
 
 Conventions: our `genus` is null for a non-edge- or non-vertex-manifold mesh, where metrics.py
 still prints its formula (meaningless there): null against a non-manifold reference counts as
-agreement ("n/a"). metrics.py first welds vertices with bit-identical float32 positions; ours
-reports the file as written, so a mesh on which metrics.py welded anything is flagged.
+agreement ("n/a"). metrics.py first welds vertices with equal float32 positions, and so does our
+check by default (`mesh::topology_report_welded`); the number welded is compared too
+(`welded_duplicate_vertices`; CGAL's oblong-shuffled and diplodocus have 2 each).
 
 Prints a table; exits 1 on any disagreement (or failed run), 0 otherwise.
 
     scripts/compare_check.py --data DATA [--cmd "target/release/pointweave check --json {mesh}"]
-                             [--datasets ../shared/data/DATASETS.md] [--peers ../shared/peers] [-j 2]
+                             [--datasets ../shared/data/DATASETS.md | --glob 'cgal/data/meshes/*.off']
+                             [--peers ../shared/peers] [-j 2] [--only REGEX] [--json OUT]
 """
 import argparse
 import json
@@ -104,7 +106,7 @@ def compare(ours, ref):
     for name, ok, rk in extras:
         add(name, ours.get(ok), ref.get(rk))
     add("consistently_oriented", ours.get("consistently_oriented"), ref.get("inconsistent_orientation_edges") == 0)
-    add("welded_duplicate_vertices", 0, ref.get("welded_duplicate_vertices", 0))
+    add("welded_duplicate_vertices", ours.get("welded_duplicate_vertices", 0), ref.get("welded_duplicate_vertices", 0))
     return rows
 
 
@@ -127,10 +129,16 @@ def main():
     ap.add_argument("-j", "--jobs", type=int, default=2)
     ap.add_argument("--timeout", type=float, default=900)
     ap.add_argument("--only", help="regular expression on the mesh path")
+    ap.add_argument("--glob", help="instead of DATASETS.md, every file matching this glob below --data "
+                    "(e.g. 'cgal/data/meshes/*.off')")
     ap.add_argument("--json", help="write the per-mesh comparison here")
     x = ap.parse_args()
 
-    paths = mesh_paths(x.datasets)
+    if x.glob:
+        import glob
+        paths = sorted(os.path.relpath(p, x.data) for p in glob.glob(os.path.join(x.data, x.glob)))
+    else:
+        paths = mesh_paths(x.datasets)
     if x.only:
         paths = [p for p in paths if re.search(x.only, p)]
     if not paths:
@@ -143,6 +151,8 @@ def main():
             if not os.path.exists(path):
                 raise RuntimeError("missing file")
             ref = run_reference(x.peers, path, x.timeout)
+            if ref.get("error") == "no faces":
+                return rel, None, ref, None, None  # a point set: nothing to compare
             ours = run_ours(x.cmd, path, x.timeout)
             return rel, ours, ref, compare(ours, ref), None
         except Exception as e:  # noqa: BLE001 - reported as a failure row
@@ -153,10 +163,15 @@ def main():
 
     head = ["mesh", "F", "loops", "chi", "genus", "e-man", "v-man", "closed", "also", "status"]
     table = []
-    bad = 0
+    bad = skipped = 0
     dump = []
     for rel, ours, ref, rows, err in results:
         name = os.path.splitext(os.path.basename(rel))[0]
+        if rows is None and not err:
+            skipped += 1
+            table.append([name, "0", "", "", "", "", "", "", "", "skipped: no faces (point set)"])
+            dump.append({"mesh": rel, "skipped": "no faces"})
+            continue
         if err:
             bad += 1
             table.append([name, "", "", "", "", "", "", "", "", "ERROR: " + err])
@@ -186,9 +201,9 @@ def main():
     print("|" + "|".join("-" * (w + 2) for w in widths) + "|")
     for r in table:
         print(line(r))
-    print("\n%d meshes, %d agree, %d disagree or failed (required: %s; 'also': faces, edges, V, components, "
-          "orientation, duplicate/degenerate/unreferenced, non-manifold counts)"
-          % (len(table), len(table) - bad, bad, ", ".join(REQUIRED)))
+    print("\n%d meshes, %d agree, %d disagree or failed, %d skipped (required: %s; 'also': faces, edges, V, "
+          "components, orientation, duplicate/degenerate/unreferenced, non-manifold counts, welded vertices)"
+          % (len(table), len(table) - bad - skipped, bad, skipped, ", ".join(REQUIRED)))
     if x.json:
         with open(x.json, "w") as fh:
             json.dump(dump, fh, indent=1)

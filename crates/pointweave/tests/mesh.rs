@@ -57,8 +57,8 @@ fn brute_components(m: &TriMesh) -> usize {
         let mut stack = vec![s];
         while let Some(f) = stack.pop() {
             let ef = edges_of(&m.triangles[f]);
-            for g in 0..n {
-                if label[g] == usize::MAX && edges_of(&m.triangles[g]).iter().any(|e| ef.contains(e)) {
+            for (g, tg) in m.triangles.iter().enumerate() {
+                if label[g] == usize::MAX && edges_of(tg).iter().any(|e| ef.contains(e)) {
                     label[g] = count;
                     stack.push(g);
                 }
@@ -450,6 +450,25 @@ fn million_faces_timing() {
     let _ = topology.referenced_vertices();
     println!("  referenced {:?}", t.elapsed());
     assert_eq!((r.genus, r.faces, loops.len()), (Some(1.0), 1_000_000, 0));
+    // The same mesh with vertices and faces in random order (no index locality).
+    const SEED: u64 = 1_000_000;
+    let mut rng = Rng::new(SEED);
+    let mut permutation: Vec<u32> = (0..m.vertices.len() as u32).collect();
+    rng.shuffle(&mut permutation);
+    let mut vertices = m.vertices.clone();
+    for (old, &new) in permutation.iter().enumerate() {
+        vertices[new as usize] = m.vertices[old];
+    }
+    let mut triangles: Vec<[u32; 3]> = m.triangles.iter().map(|t| t.map(|i| permutation[i as usize])).collect();
+    rng.shuffle(&mut triangles);
+    let shuffled = TriMesh { vertices, triangles };
+    let t0 = std::time::Instant::now();
+    let r2 = mesh::topology_report(&shuffled).unwrap();
+    let t1 = t0.elapsed();
+    let r3 = mesh::topology_report_welded(&shuffled).unwrap();
+    println!("shuffled: report {t1:?}, welded report total {:?}", t0.elapsed());
+    assert_eq!(r2, r);
+    assert_eq!(r3, r);
 }
 
 /// Reads `name` below `$POINTWEAVE_DATA`, or prints a note and returns `None`.
@@ -466,18 +485,38 @@ fn data_mesh(name: &str) -> Option<TriMesh> {
 #[test]
 #[ignore = "needs POINTWEAVE_DATA"]
 fn real_meshes_have_their_catalogued_topology() {
-    // (file, boundary loops, genus) from DATASETS.md.
+    // (file, boundary loops, genus) from DATASETS.md; these files have no duplicated vertices.
     for (name, loops, genus) in [
         ("bunny/bunny.off", 0, 0.0),
         ("cgal/data/meshes/elephant.off", 0, 3.0),
         ("cgal/data/meshes/pig.off", 7, 0.0),
+        ("cgal/data/meshes/head.off", 3, 0.0),
         ("cgal/data/meshes/mushroom.off", 1, 0.0),
         ("cgal/data/meshes/double-torus-example.off", 0, 2.0),
+        ("cgal/data/meshes/cheese.off", 0, 133.0),
     ] {
         let Some(m) = data_mesh(name) else { return };
         let r = report(&m);
         assert_eq!((r.boundary_loops, r.genus), (loops, Some(genus)), "{name}: {r:?}");
-        let loops = mesh::boundary_loops(&m).unwrap();
-        assert_loops_well_ordered(&m, &loops);
+        assert_eq!(mesh::topology_report_welded(&m).unwrap(), r, "{name}: nothing to weld");
+        let walked = mesh::boundary_loops(&m).unwrap();
+        assert_eq!(walked.len(), loops, "{name}");
+        assert_loops_well_ordered(&m, &walked);
     }
+}
+
+#[test]
+#[ignore = "needs POINTWEAVE_DATA"]
+fn welding_mirrors_the_reference_on_duplicated_seam_vertices() {
+    // oblong-shuffled.off duplicates two seam vertices: a disc as written, a sphere once welded
+    // (metrics.py welds); diplodocus.off's two duplicates make two non-manifold edges when welded.
+    let Some(m) = data_mesh("cgal/data/meshes/oblong-shuffled.off") else { return };
+    let as_written = report(&m);
+    assert_eq!((as_written.boundary_loops, as_written.euler_characteristic, as_written.closed), (1, 1, false));
+    let welded = mesh::topology_report_welded(&m).unwrap();
+    assert_eq!((welded.welded_duplicate_vertices, welded.euler_characteristic, welded.genus), (2, 2, Some(0.0)));
+    assert!(welded.closed && welded.vertices == as_written.vertices);
+    let Some(m) = data_mesh("cgal/data/meshes/diplodocus.off") else { return };
+    let welded = mesh::topology_report_welded(&m).unwrap();
+    assert_eq!((welded.welded_duplicate_vertices, welded.non_manifold_edges, welded.genus), (2, 2, None));
 }

@@ -106,8 +106,9 @@ pub enum MeshError {
     },
 }
 
-/// Largest number of triangles: 3 F half-edges must be addressable with `u32`.
-pub(crate) const MAX_FACES: usize = (u32::MAX / 3) as usize;
+/// Largest number of triangles (715,827,882): the edge map packs a half-edge index `3 f + k` and
+/// a direction bit into 32 bits.
+pub(crate) const MAX_FACES: usize = (u32::MAX / 6) as usize;
 
 /// Checks that every triangle index is in range and that every vertex position is finite.
 ///

@@ -112,6 +112,10 @@ pub fn topology_report(mesh: &TriMesh) -> Result<TopologyReport, MeshError> {
 /// As [`topology_report`].
 pub fn topology_report_welded(mesh: &TriMesh) -> Result<TopologyReport, MeshError> {
     super::validate(mesh)?;
+    let (_, kept) = super::weld::weld_map(mesh);
+    if kept.len() == mesh.vertices.len() {
+        return topology_report(mesh); // nothing to weld
+    }
     let welded = super::weld_f32_duplicates(mesh)?;
     let mut report = topology_report(&welded.mesh)?;
     report.vertices = mesh.vertices.len();

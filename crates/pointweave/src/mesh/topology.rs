@@ -93,13 +93,16 @@ impl MeshTopology {
         for i in 1..bucket_offsets.len() {
             bucket_offsets[i] += bucket_offsets[i - 1];
         }
-        // Entry: (larger vertex << 32) | h, so sorting a bucket sorts by (larger vertex, h).
+        // Entry: (larger vertex << 32) | (h << 1) | forward, so sorting a bucket sorts by
+        // (larger vertex, h), and the sweep below need not look at the triangles again.
         let mut sorted = vec![0u64; 3 * nf];
         {
             let mut fill = bucket_offsets.clone();
             for h in 0..3 * nf {
-                let (lo, hi) = ends(h);
-                sorted[fill[lo as usize]] = ((hi as u64) << 32) | h as u64;
+                let t = &triangles[h / 3];
+                let (a, b) = (t[h % 3], t[(h + 1) % 3]);
+                let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
+                sorted[fill[lo as usize]] = ((hi as u64) << 32) | ((h as u64) << 1) | u64::from(a < b);
                 fill[lo as usize] += 1;
             }
         }
@@ -112,19 +115,14 @@ impl MeshTopology {
             bucket.sort_unstable();
             let mut previous = u32::MAX as u64 + 1; // no vertex has this index
             for &entry in bucket.iter() {
-                let (hi, h) = (entry >> 32, (entry & 0xFFFF_FFFF) as usize);
+                let (hi, h, forward) = (entry >> 32, ((entry & 0xFFFF_FFFF) >> 1) as usize, entry & 1 == 1);
                 if hi != previous {
                     previous = hi;
                     edge_offsets.push(edge_uses.len());
                     edges.push([lo as u32, hi as u32]);
                 }
                 let (face, corner) = (h / 3, h % 3);
-                let t = &triangles[face];
-                edge_uses.push(EdgeUse {
-                    face: face as u32,
-                    corner: corner as u8,
-                    forward: t[corner] < t[(corner + 1) % 3],
-                });
+                edge_uses.push(EdgeUse { face: face as u32, corner: corner as u8, forward });
                 face_edges[face][corner] = (edges.len() - 1) as u32;
             }
         }
@@ -283,21 +281,78 @@ impl MeshTopology {
     /// reference's corner-graph definition (metrics.py). Unreferenced vertices have no fan and are
     /// not counted.
     pub fn non_manifold_vertices(&self) -> Vec<u32> {
-        let fans = self.corner_fans();
-        let mut first_fan = vec![u32::MAX; self.vertex_count];
-        let mut bad = vec![false; self.vertex_count];
-        for (c, &fan) in fans.iter().enumerate() {
-            let v = self.triangles[c / 3][c % 3] as usize;
-            if first_fan[v] == u32::MAX {
-                first_fan[v] = fan;
-            } else if first_fan[v] != fan {
-                bad[v] = true;
-            }
-        }
-        (0..self.vertex_count).filter(|&v| bad[v]).map(|v| v as u32).collect()
+        // Vertex by vertex (independent, so in parallel): the corners at v, and for each the
+        // edge-end it occupies on its two edges; corners occupying the same end of the same edge
+        // are in one fan. Equivalent to the global corner union-find of the reference
+        // (`corner_fans`, kept as the test oracle) but with independent memory accesses.
+        // Each face's vertices and edges side by side: one cache line per incident face.
+        let records: Vec<[u32; 6]> = self
+            .triangles
+            .par_iter()
+            .zip(self.face_edges.par_iter())
+            .map(|(t, e)| [t[0], t[1], t[2], e[0], e[1], e[2]])
+            .collect();
+        let flags: Vec<bool> = (0..self.vertex_count)
+            .into_par_iter()
+            .with_min_len(4096)
+            .map_init(
+                || (Vec::new(), Vec::new()),
+                |(ends, parent), v| self.fans_at(&records, v as u32, ends, parent) > 1,
+            )
+            .collect();
+        (0..self.vertex_count).filter(|&v| flags[v]).map(|v| v as u32).collect()
     }
 
-    /// The fan label (a union-find root) of every corner `3 f + k`.
+    /// Number of fans at vertex `v` (0 for an unreferenced vertex); `records` holds each face's
+    /// vertices then edges, `ends` and `parent` are scratch buffers.
+    fn fans_at(&self, records: &[[u32; 6]], v: u32, ends: &mut Vec<(u32, bool, u32)>, parent: &mut Vec<u32>) -> usize {
+        // (edge, whether v is the smaller-index end of that use, corner slot)
+        ends.clear();
+        let mut corners = 0u32;
+        for &f in self.vertex_faces(v as usize) {
+            let r = &records[f as usize];
+            let (t, fe) = ([r[0], r[1], r[2]], [r[3], r[4], r[5]]);
+            for k in 0..3 {
+                if t[k] != v {
+                    continue;
+                }
+                // Half-edge k leaves v (v is its tail: the low end iff v <= head); half-edge
+                // k - 1 enters v (v is its head: the low end iff tail > v; a self-loop's low end
+                // is its tail, as in the reference).
+                ends.push((fe[k], v <= t[(k + 1) % 3], corners));
+                ends.push((fe[(k + 2) % 3], t[(k + 2) % 3] > v, corners));
+                corners += 1;
+            }
+        }
+        if corners <= 1 {
+            return corners as usize;
+        }
+        ends.sort_unstable();
+        parent.clear();
+        parent.extend(0..corners);
+        fn find(parent: &mut [u32], mut x: u32) -> u32 {
+            while parent[x as usize] != x {
+                parent[x as usize] = parent[parent[x as usize] as usize];
+                x = parent[x as usize];
+            }
+            x
+        }
+        let mut fans = corners as usize;
+        for w in ends.windows(2) {
+            if (w[0].0, w[0].1) == (w[1].0, w[1].1) {
+                let (a, b) = (find(parent, w[0].2), find(parent, w[1].2));
+                if a != b {
+                    parent[a.max(b) as usize] = a.min(b);
+                    fans -= 1;
+                }
+            }
+        }
+        fans
+    }
+
+    /// The fan label (a union-find root) of every corner `3 f + k`, by the reference's global
+    /// corner union-find (test oracle for `non_manifold_vertices`).
+    #[cfg(test)]
     fn corner_fans(&self) -> Vec<u32> {
         let mut uf = super::union_find::UnionFind::new(3 * self.num_faces());
         // Corner of a use at the smaller (resp. larger) end of its edge; for a self-loop the
@@ -421,6 +476,46 @@ mod tests {
         let t = MeshTopology::from_triangles(5, &[[0, 1, 2], [1, 0, 3], [0, 1, 4]]).unwrap();
         assert_eq!(t.non_manifold_edges(), vec![t.find_edge(0, 1).unwrap() as u32]);
         assert!(t.non_manifold_vertices().is_empty());
+    }
+
+    /// The reference's definition: distinct corner-fan labels per vertex.
+    fn oracle_non_manifold_vertices(t: &MeshTopology) -> Vec<u32> {
+        let fans = t.corner_fans();
+        let mut labels: Vec<Vec<u32>> = vec![Vec::new(); t.num_vertices()];
+        for (c, &fan) in fans.iter().enumerate() {
+            labels[t.triangles()[c / 3][c % 3] as usize].push(fan);
+        }
+        (0..t.num_vertices() as u32)
+            .filter(|&v| {
+                let l = &mut labels[v as usize];
+                l.sort_unstable();
+                l.dedup();
+                l.len() > 1
+            })
+            .collect()
+    }
+
+    #[test]
+    fn local_fans_match_the_global_corner_union_find() {
+        // Random triangle soups over few vertices: degenerate faces, self-loops, non-manifold
+        // edges and pinch vertices all occur. Seeded LCG.
+        const SEED: u64 = 0xFA45;
+        let mut state = SEED;
+        let mut next = |n: u32| {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 33) % n as u64) as u32
+        };
+        let mut non_manifold_seen = 0;
+        for trial in 0..300 {
+            let nv = 3 + next(10);
+            let nf = 1 + next(14) as usize;
+            let tris: Vec<[u32; 3]> = (0..nf).map(|_| [next(nv), next(nv), next(nv)]).collect();
+            let t = MeshTopology::from_triangles(nv as usize, &tris).unwrap();
+            let expected = oracle_non_manifold_vertices(&t);
+            non_manifold_seen += usize::from(!expected.is_empty());
+            assert_eq!(t.non_manifold_vertices(), expected, "trial {trial}: {tris:?}");
+        }
+        assert!(non_manifold_seen > 30, "{non_manifold_seen}");
     }
 
     #[test]

@@ -30,23 +30,32 @@ pub struct Welded {
 /// coordinates are never equal, so such vertices are never merged).
 pub fn weld_f32_duplicates(mesh: &TriMesh) -> Result<Welded, MeshError> {
     validate_indices(mesh.vertices.len(), &mesh.triangles)?;
-    let mut first: FxHashMap<[u32; 3], u32> = FxHashMap::default();
-    first.reserve(mesh.vertices.len());
-    let mut vertices = Vec::with_capacity(mesh.vertices.len());
-    let mut new_index = Vec::with_capacity(mesh.vertices.len());
-    for p in &mesh.vertices {
-        let key = p.to_array().map(|c| ((c as f32) + 0.0).to_bits());
-        let is_nan = p.is_nan();
-        let next = vertices.len() as u32;
-        let index = if is_nan { next } else { *first.entry(key).or_insert(next) };
-        if index == next {
-            vertices.push(*p);
-        }
-        new_index.push(index);
-    }
+    let (new_index, kept) = weld_map(mesh);
+    let vertices: Vec<_> = kept.iter().map(|&i| mesh.vertices[i as usize]).collect();
     let triangles = mesh.triangles.iter().map(|t| t.map(|i| new_index[i as usize])).collect();
     let merged = mesh.vertices.len() - vertices.len();
     Ok(Welded { mesh: TriMesh { vertices, triangles }, merged, new_index })
+}
+
+/// The new index of every vertex and the old index of every kept vertex.
+pub(crate) fn weld_map(mesh: &TriMesh) -> (Vec<u32>, Vec<u32>) {
+    let mut first: FxHashMap<[u32; 3], u32> = FxHashMap::default();
+    first.reserve(mesh.vertices.len());
+    let mut kept = Vec::with_capacity(mesh.vertices.len());
+    let mut new_index = Vec::with_capacity(mesh.vertices.len());
+    for (old, p) in mesh.vertices.iter().enumerate() {
+        let next = kept.len() as u32;
+        let index = if p.is_nan() {
+            next
+        } else {
+            *first.entry(p.to_array().map(|c| ((c as f32) + 0.0).to_bits())).or_insert(next)
+        };
+        if index == next {
+            kept.push(old as u32);
+        }
+        new_index.push(index);
+    }
+    (new_index, kept)
 }
 
 #[cfg(test)]
