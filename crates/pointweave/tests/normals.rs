@@ -314,8 +314,8 @@ fn report_variants() {
     }
     for (name, points, reference) in &shapes_ {
         for k in [16usize, 24] {
-            for scale in [PcaScale::Full, PcaScale::Adaptive] {
-                for primary in [6usize, 8, 10, 16] {
+            for scale in [PcaScale::Full, PcaScale::default()] {
+                for primary in [6usize, 8, 16] {
                     let params = NormalParams {
                         neighbourhood: Neighbourhood::Knn { k },
                         scale,

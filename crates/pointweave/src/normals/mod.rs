@@ -25,7 +25,7 @@ pub mod pca;
 pub use orient::{orient_mst, orient_mst_with_primary, orient_towards_viewpoint, OrientationReport, ViewpointReport};
 pub use pca::{
     pca_normals, pca_normals_scaled, pca_normals_with_progress, LocalFrame, NormalFlag, PcaNormals, PcaScale,
-    ADAPTIVE_SIZES,
+    ADAPTIVE_SIZES, DEFAULT_MAX_SURFACE_VARIATION,
 };
 
 use std::time::Instant;
@@ -263,6 +263,7 @@ fn check_input(points: &[Point3], params: &NormalParams) -> Result<(), NormalsEr
     if let Orientation::Mst { k: Some(0), .. } = params.orientation {
         return Err(NormalsError::InvalidParameter("orientation k must be at least 1".into()));
     }
+    params.scale.validate()?;
     if let Orientation::Mst { primary_k: Some(0), .. } = params.orientation {
         return Err(NormalsError::InvalidParameter("orientation primary_k must be at least 1".into()));
     }

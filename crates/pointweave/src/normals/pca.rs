@@ -32,24 +32,63 @@ pub const MIN_NEIGHBOURS: usize = 2;
 /// coordinate (or exactly zero) is [`NormalFlag::Coincident`]: its points differ only by rounding.
 pub const COINCIDENT_RELATIVE: f64 = 1e-12;
 
-/// Candidate neighbourhood sizes (neighbours, centre not counted) of [`PcaScale::Adaptive`]; the
-/// whole neighbourhood is always a candidate too.
+/// Smaller neighbourhood sizes (neighbours, centre not counted) tried by [`PcaScale::Adaptive`],
+/// largest first.
 pub const ADAPTIVE_SIZES: [usize; 4] = [6, 8, 12, 16];
 
+/// Default `max_surface_variation` of [`PcaScale::Adaptive`]: a fit whose residual variance
+/// `λ0` is 2% of the total, i.e. (for a disc-like neighbourhood of radius `r`, `λ1 ≈ λ2 ≈ r²/4`)
+/// residuals of about `0.1 r` RMS off the plane. Clean and mildly noisy smooth surfaces stay far
+/// below it at `k = 16` (sphere and torus of the tests: no point above it; σ = 0.002 noise on the
+/// unit sphere: none), neighbourhoods reaching across a thin part exceed it. On elephant.off the
+/// outward fraction is the same for every threshold in `[0.005, 0.04]` (see the module docs of
+/// [`crate::normals`]).
+pub const DEFAULT_MAX_SURFACE_VARIATION: f64 = 0.02;
+
 /// Which part of each point's neighbourhood the plane is fitted to.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum PcaScale {
     /// The whole neighbourhood.
     Full,
-    /// Per point, the prefix of the (distance-sorted) neighbourhood, among the sizes of
-    /// [`ADAPTIVE_SIZES`] smaller than the neighbourhood and the whole neighbourhood, whose fit
-    /// has the smallest surface variation `λ0/(λ0+λ1+λ2)` (the larger size on ties; only fits
-    /// flagged [`NormalFlag::Ok`] compete). A standard scale-selection rule (Pauly et al. 2002):
-    /// where the neighbourhood reaches across a thin part or a strongly curved region the
-    /// variation grows and a smaller prefix wins; under noise the variation of small prefixes
-    /// is larger and the bigger ones win.
-    #[default]
-    Adaptive,
+    /// Scale selection by flatness: the whole neighbourhood if its fit has surface variation
+    /// `λ0/(λ0+λ1+λ2) ≤ max_surface_variation`; otherwise the largest prefix of the
+    /// (distance-sorted) neighbourhood among [`ADAPTIVE_SIZES`] (sizes below the neighbourhood's)
+    /// whose fit is that flat; if none is, the flattest of all these fits. Only fits flagged
+    /// [`NormalFlag::Ok`] compete (the whole neighbourhood's result is kept if none is Ok).
+    ///
+    /// A neighbourhood that reaches across a thin part (both sides of an ear, a trunk, a leg) or
+    /// a strongly curved region is far from flat, and a smaller one fits the near side only; on a
+    /// smooth, densely sampled surface nothing changes. Picking the *flattest* prefix everywhere
+    /// (the plain minimum-variation rule) was measured and rejected: on clean curved surfaces
+    /// the smallest prefix is always the flattest (the curvature term of `λ0` grows faster than
+    /// the spread) but its normal is noisier (sphere 0.37° → 0.57°, torus 0.89° → 1.13°).
+    Adaptive {
+        /// Largest acceptable surface variation, in `[0, 1/3]`. Default
+        /// [`DEFAULT_MAX_SURFACE_VARIATION`].
+        max_surface_variation: f64,
+    },
+}
+
+impl Default for PcaScale {
+    fn default() -> Self {
+        PcaScale::Adaptive { max_surface_variation: DEFAULT_MAX_SURFACE_VARIATION }
+    }
+}
+
+impl PcaScale {
+    /// Checks the parameter.
+    ///
+    /// # Errors
+    /// [`NormalsError::InvalidParameter`] for a `max_surface_variation` outside `[0, 1/3]` or NaN.
+    pub fn validate(&self) -> Result<(), NormalsError> {
+        match *self {
+            PcaScale::Full => Ok(()),
+            PcaScale::Adaptive { max_surface_variation: v } if (0.0..=1.0 / 3.0).contains(&v) => Ok(()),
+            PcaScale::Adaptive { max_surface_variation: v } => Err(NormalsError::InvalidParameter(format!(
+                "max_surface_variation must be in [0, 1/3], got {v}"
+            ))),
+        }
+    }
 }
 
 /// Quality of one point's PCA normal.
@@ -184,10 +223,16 @@ fn point_pca(points: &[Point3], i: usize, neighbours: &[u32]) -> PointPca {
 }
 
 /// [`PcaScale::Adaptive`] for one point (see there).
-fn point_pca_adaptive(points: &[Point3], i: usize, neighbours: &[u32]) -> PointPca {
+fn point_pca_adaptive(points: &[Point3], i: usize, neighbours: &[u32], max_sv: f64) -> PointPca {
     let full = point_pca(points, i, neighbours);
+    let mut best_sv = f64::INFINITY;
     let mut best = full;
-    let mut best_sv = if full.flag == NormalFlag::Ok { full.surface_variation() } else { f64::INFINITY };
+    if full.flag == NormalFlag::Ok {
+        best_sv = full.surface_variation();
+        if best_sv <= max_sv {
+            return full;
+        }
+    }
     for &k in ADAPTIVE_SIZES.iter().rev() {
         if k >= neighbours.len() {
             continue;
@@ -197,6 +242,9 @@ fn point_pca_adaptive(points: &[Point3], i: usize, neighbours: &[u32]) -> PointP
             continue;
         }
         let sv = r.surface_variation();
+        if sv <= max_sv {
+            return r;
+        }
         if sv < best_sv {
             best = r;
             best_sv = sv;
@@ -292,18 +340,21 @@ pub fn pca_normals_with_progress(
 }
 
 /// [`pca_normals_with_progress`] with a choice of [`PcaScale`]: [`PcaScale::Full`] is
-/// [`pca_normals`], [`PcaScale::Adaptive`] fits up to `ADAPTIVE_SIZES.len() + 1` prefixes per
-/// point and keeps the flattest (about 3× the cost for `k = 16`). Bitwise identical for any
-/// number of threads.
+/// [`pca_normals`]; [`PcaScale::Adaptive`] gives the same result wherever the whole
+/// neighbourhood is flat enough and fits up to [`ADAPTIVE_SIZES`]`.len()` more prefixes at the
+/// other points (so its cost grows only with the number of non-flat neighbourhoods). Bitwise
+/// identical for any number of threads.
 ///
 /// # Errors
-/// As [`pca_normals_with_progress`].
+/// As [`pca_normals_with_progress`], plus [`NormalsError::InvalidParameter`] from
+/// [`PcaScale::validate`].
 pub fn pca_normals_scaled(
     points: &[Point3],
     neighbourhoods: &Neighbourhoods,
     scale: PcaScale,
     progress: &dyn Progress,
 ) -> Result<PcaNormals, NormalsError> {
+    scale.validate()?;
     let n = points.len();
     if neighbourhoods.len() != n {
         return Err(NormalsError::NeighbourhoodMismatch { points: n, neighbourhoods: neighbourhoods.len() });
@@ -325,7 +376,9 @@ pub fn pca_normals_scaled(
             let range = c * CHUNK..((c + 1) * CHUNK).min(n);
             let out: Vec<PointPca> = match scale {
                 PcaScale::Full => range.map(|i| point_pca(points, i, neighbourhoods.of(i))).collect(),
-                PcaScale::Adaptive => range.map(|i| point_pca_adaptive(points, i, neighbourhoods.of(i))).collect(),
+                PcaScale::Adaptive { max_surface_variation: t } => {
+                    range.map(|i| point_pca_adaptive(points, i, neighbourhoods.of(i), t)).collect()
+                }
             };
             progress.advance(out.len() as u64);
             Ok(out)
