@@ -10,6 +10,11 @@
 //!   in `f64`, the same expression in every implementation;
 //! * a query may exclude one index (the query point itself); other points at distance zero
 //!   (duplicates) are returned like any other.
+//!
+//! Indices: [`KdTree`] (median-split kd-tree with leaf buckets; the default and the fastest),
+//! [`Octree`] (the thesis's octree with granularity `n_g` and adaptive-radius kNN) and
+//! [`BruteForce`] (the oracle). Also here: [`HashGrid`], the thesis's boolean voxel hash grid
+//! (§2.4), and [`morton`] codes for a locality-preserving query order.
 
 pub mod brute_force;
 pub mod hash_grid;
