@@ -3,8 +3,8 @@
 
 use pointweave::neighbourhood::{compute, Neighbourhood};
 use pointweave::normals::{
-    estimate_normals, estimate_normals_with_index, orient_mst, pca_normals, NormalFlag, NormalParams, NormalsError,
-    Orientation, OrientationOutcome,
+    estimate_normals, estimate_normals_with_index, orient_mst, orient_mst_with_primary, pca_normals,
+    pca_normals_scaled, NormalFlag, NormalParams, NormalsError, Orientation, OrientationOutcome, PcaScale,
 };
 use pointweave::progress::NoProgress;
 use pointweave::spatial::{BruteForce, KdTree};
@@ -211,6 +211,83 @@ fn orientation_repairs_random_signs_on_the_torus() {
     assert!(normals.iter().zip(&s.normals).all(|(a, b)| a.dot(*b) > 0.999));
 }
 
+/// Two parallel grids (spacing 1) at `z = 0` and `z = 1.5`: the 8 nearest neighbours of an
+/// interior point lie in its own grid (4 at distance 1, 4 at √2), the 9th is across the gap. The
+/// `k = 16` fit mixes both sheets; the adaptive one must pick the 8-prefix, which is exactly flat.
+#[test]
+fn adaptive_scale_fits_one_side_of_a_thin_slab() {
+    let m = 20;
+    let mut points = Vec::new();
+    for z in [0.0, 1.5] {
+        for i in 0..m * m {
+            points.push(Point3::new((i % m) as f64, (i / m) as f64, z));
+        }
+    }
+    let tree = KdTree::new(&points).unwrap();
+    let nb = compute(&tree, Neighbourhood::Knn { k: 16 }, &NoProgress).unwrap();
+    let full = pca_normals_scaled(&points, &nb, PcaScale::Full, &NoProgress).unwrap();
+    let adaptive = pca_normals_scaled(&points, &nb, PcaScale::default(), &NoProgress).unwrap();
+    let interior = |i: usize| {
+        let (x, y) = ((i % (m * m)) % m, (i % (m * m)) / m);
+        (3..m - 3).contains(&x) && (3..m - 3).contains(&y)
+    };
+    let mut checked = 0;
+    for i in (0..points.len()).filter(|&i| interior(i)) {
+        assert!(full.surface_variation[i] > 0.02, "point {i}: the full fit should see both sheets");
+        assert_eq!(adaptive.neighbours_used[i], 8, "point {i}");
+        assert!(adaptive.surface_variation[i] < 1e-15, "point {i}: {}", adaptive.surface_variation[i]);
+        assert!(1.0 - adaptive.normals[i].z.abs() < 1e-14, "point {i}: {:?}", adaptive.normals[i]);
+        checked += 1;
+    }
+    assert_eq!(checked, 2 * 14 * 14);
+    // Full is the plain fit; the estimate_normals default uses Adaptive.
+    assert_eq!(
+        full,
+        pca_normals(&points, &nb)
+            .map(|mut p| {
+                p.neighbours_used = vec![16; points.len()];
+                p
+            })
+            .unwrap()
+    );
+    assert!(full.neighbours_used.iter().all(|&u| u == 16));
+    // Invalid thresholds are rejected.
+    for bad in [-0.1, 0.5, f64::NAN] {
+        let scale = PcaScale::Adaptive { max_surface_variation: bad };
+        assert!(matches!(pca_normals_scaled(&points, &nb, scale, &NoProgress), Err(NormalsError::InvalidParameter(_))));
+        let p = NormalParams { scale, ..Default::default() };
+        assert!(matches!(estimate_normals(&points, &p, &NoProgress), Err(NormalsError::InvalidParameter(_))));
+    }
+}
+
+/// Primary edges build the tree; secondary edges only join parts. Two 4×4 grids (spacing 1)
+/// with a gap of 4 with a 16-neighbour graph: the 6-nearest graph leaves them apart, so exactly one
+/// secondary edge joins them and there is one component; with `primary_k` = all it is the plain
+/// [`orient_mst`].
+#[test]
+fn primary_edges_build_the_tree_and_secondary_edges_connect() {
+    let mut points = Vec::new();
+    for x0 in [0.0, 7.0] {
+        for i in 0..16 {
+            points.push(Point3::new(x0 + (i % 4) as f64, (i / 4) as f64, 0.0));
+        }
+    }
+    let scrambled: Vec<Vector3> = (0..32).map(|i| if (i * 5) % 3 == 0 { -Vector3::Z } else { Vector3::Z }).collect();
+    let tree = KdTree::new(&points).unwrap();
+    let nb = compute(&tree, Neighbourhood::Knn { k: 16 }, &NoProgress).unwrap();
+    let nb6 = compute(&tree, Neighbourhood::Knn { k: 6 }, &NoProgress).unwrap();
+    let mut n6 = scrambled.clone();
+    assert_eq!(orient_mst(&points, &mut n6, &nb6).unwrap().components, 2);
+    let mut n = scrambled.clone();
+    let rep = orient_mst_with_primary(&points, &mut n, &nb, 6).unwrap();
+    assert_eq!(rep.components, 1);
+    assert!(n.iter().all(|v| *v == n[0]), "one consistent side");
+    let mut a = scrambled.clone();
+    let mut b = scrambled;
+    assert_eq!(orient_mst_with_primary(&points, &mut a, &nb, 16).unwrap(), orient_mst(&points, &mut b, &nb).unwrap());
+    assert_eq!(a, b);
+}
+
 mod real_models {
     //! Vertex clouds of real meshes, reference normals = area-weighted vertex normals of the mesh.
     use super::*;
@@ -245,7 +322,7 @@ mod real_models {
         (v, normals.iter().map(|n| n.normalize_or_zero() * sign).collect())
     }
 
-    fn check_model(relative: &str, k: usize, min_outward: f64) {
+    fn check_model(relative: &str, params: &NormalParams, min_outward: f64) {
         let Some(dir) = data_dir() else { return };
         let path = dir.join(relative);
         if !path.exists() {
@@ -254,15 +331,14 @@ mod real_models {
         }
         let (points, reference) = vertex_cloud(&path);
         // Skip vertices without faces (zero reference normal).
-        let params = NormalParams { neighbourhood: Neighbourhood::Knn { k }, ..Default::default() };
-        let r = run(&points, &params);
+        let r = run(&points, params);
         let keep: Vec<usize> = (0..points.len()).filter(|&i| reference[i] != Vector3::ZERO).collect();
         let est: Vec<Vector3> = keep.iter().map(|&i| r.normals()[i]).collect();
         let refn: Vec<Vector3> = keep.iter().map(|&i| reference[i]).collect();
         let f = figures(&est, &refn);
         let OrientationOutcome::Mst(rep) = &r.orientation else { panic!("not oriented") };
         println!(
-            "{relative} ({} points, k = {k}): {f:?}; components {}, sizes {:?}, weak tree edges {}, flags {:?}",
+            "{relative} ({} points, {params:?}): {f:?}; components {}, sizes {:?}, weak tree edges {}, flags {:?}",
             points.len(),
             rep.components,
             &rep.component_sizes[..rep.component_sizes.len().min(8)],
@@ -275,17 +351,25 @@ mod real_models {
     #[test]
     #[ignore = "needs POINTWEAVE_DATA (real meshes)"]
     fn bunny00_vertex_normals_outward() {
-        check_model("cgal/data/meshes/bunny00.off", 16, 0.995);
+        check_model("cgal/data/meshes/bunny00.off", &NormalParams::default(), 0.995);
     }
 
     #[test]
     #[ignore = "needs POINTWEAVE_DATA (real meshes)"]
     fn elephant_vertex_normals_outward() {
         // 2775 vertices: the trunk, tusks and ears are only a few spacings thick, and k = 16
-        // neighbourhoods span both sides (mean unoriented PCA error 15°, against 9° at k = 6).
-        // Measured: k = 6 gives 99.8% outward; the default k = 16 gives 98.6% (guarded at 98%).
-        check_model("cgal/data/meshes/elephant.off", 6, 0.995);
-        check_model("cgal/data/meshes/elephant.off", 16, 0.98);
+        // neighbourhoods span both sides. Measured (see the `normals` module docs): the defaults
+        // (adaptive PCA scale, orientation tree on the 6 nearest) give 99.86% outward (mean
+        // unoriented error 9.5°); fixed k = 16 PCA with the tree on all 16 gave 98.59% (15.0°);
+        // k = 6 everywhere 99.82% (9.3°).
+        let path = "cgal/data/meshes/elephant.off";
+        check_model(path, &NormalParams::default(), 0.995);
+        check_model(path, &NormalParams { neighbourhood: Neighbourhood::Knn { k: 6 }, ..Default::default() }, 0.995);
+        // Each of the two changes alone.
+        let full = NormalParams { scale: PcaScale::Full, ..Default::default() };
+        check_model(path, &full, 0.995);
+        let all_edges = Orientation::Mst { k: None, primary_k: Some(16) };
+        check_model(path, &NormalParams { orientation: all_edges, ..Default::default() }, 0.985);
     }
 }
 
@@ -294,7 +378,6 @@ mod real_models {
 #[test]
 #[ignore = "report: prints a table"]
 fn report_variants() {
-    use pointweave::normals::PcaScale;
     let mut shapes_: Vec<(String, Vec<Point3>, Vec<Vector3>)> = Vec::new();
     let s = shapes::sphere(20_000, 1.0, SEED_SPHERE);
     shapes_.push(("sphere 20k".into(), s.points.clone(), s.normals.clone()));
@@ -337,4 +420,29 @@ fn report_variants() {
             }
         }
     }
+}
+
+/// Interleaved wall-clock comparison on the benchmark's 1M-point sphere (radius 10, seed
+/// `0xbe7c_0003`) of the defaults against the previous defaults (`Full` PCA, tree on all 16
+/// neighbours). Run with `--release --ignored --nocapture`; the numbers are in the module docs.
+#[test]
+#[ignore = "timing: 1M points"]
+fn timing_1m_defaults_vs_previous() {
+    let points = shapes::sphere(1_000_000, 10.0, 0xbe7c_0003).points;
+    let previous = NormalParams {
+        scale: PcaScale::Full,
+        orientation: Orientation::Mst { k: None, primary_k: Some(16) },
+        ..Default::default()
+    };
+    let mut normals = Vec::new();
+    for rep in 0..3 {
+        for (name, p) in [("previous", previous), ("default", NormalParams::default())] {
+            let t = std::time::Instant::now();
+            let r = run(&points, &p);
+            println!("rep {rep} {name:>8}: {:.3} s total, {:?}", t.elapsed().as_secs_f64(), r.timings);
+            normals.push(r.pca.normals);
+        }
+    }
+    // On the sphere the two give the same normals.
+    assert_eq!(normals[0], normals[1]);
 }

@@ -8,8 +8,13 @@
 //!   surface variation `λ0/(λ0+λ1+λ2)`, the planarity `(λ1−λ0)/λ2` and a [`NormalFlag`] per point
 //!   (`TooFewNeighbours`, `Collinear` when `λ1/λ2 < 1e-6`, `Coincident`), with documented
 //!   fallback normals so every normal is a unit vector.
+//!   With [`PcaScale::Adaptive`] (the default) a point whose neighbourhood is far from flat
+//!   (surface variation above [`DEFAULT_MAX_SURFACE_VARIATION`], e.g. reaching across a thin
+//!   part) is fitted to the largest flat-enough prefix of [`ADAPTIVE_SIZES`] instead.
 //! * [`orient_mst`] — Hoppe's minimum-spanning-tree propagation per connected component, with a
-//!   deterministic outward choice per component; [`orient_towards_viewpoint`].
+//!   deterministic outward choice per component; by default the tree is built from the edges to
+//!   the [`DEFAULT_PRIMARY_K`] nearest neighbours, the other edges of the `k = 16` graph only
+//!   join what those leave apart ([`orient_mst_with_primary`]); [`orient_towards_viewpoint`].
 //! * [`estimate_normals`] / [`estimate_normals_with_index`] — the whole stage: spatial index,
 //!   neighbourhoods, PCA and orientation, with per-stage timings.
 //!
@@ -18,6 +23,29 @@
 //! Orientation is reliable on closed, densely sampled surfaces; thin sheets, sharp edges and
 //! gaps wider than the neighbourhood break it (see [`orient`]). All results are deterministic
 //! for any number of threads.
+//!
+//! # Measured defaults
+//!
+//! Mean unoriented error against the reference normals and fraction oriented outward, kNN
+//! `k = 16` (`report_variants` in `tests/normals.rs`; sphere and torus: testkit, 20 000
+//! points, torus `R = 1, r = 0.5`; noisy: the sphere plus σ = 0.002 Gaussian noise; bunny00 and
+//! elephant: vertices of the CGAL meshes, reference = area-weighted vertex normals):
+//!
+//! | shape (points)       | before: `Full`, tree on all 16 | `Full`, primary 6 | `Adaptive`, primary 16 | **default**: `Adaptive`, primary 6 |
+//! |----------------------|------------------|------------------|-----------------|-----------------|
+//! | sphere (20 000)      | 0.372°, 100%     | 0.372°, 100%     | 0.372°, 100%    | 0.372°, 100%    |
+//! | torus (20 000)       | 0.891°, 100%     | 0.891°, 100%     | 0.891°, 100%    | 0.891°, 100%    |
+//! | noisy sphere         | 1.424°, 100%     | 1.424°, 100%     | 1.424°, 100%    | 1.424°, 100%    |
+//! | bunny00 (37 706)     | 3.125°, 100%     | 3.125°, 100%     | 3.118°, 100%    | 3.118°, 100%    |
+//! | elephant (2 775)     | 15.01°, 98.59%   | 15.01°, 99.57%   | 9.54°, 98.99%   | 9.54°, 99.86%   |
+//!
+//! (Primary 8: elephant 99.75% with `Adaptive`, 98.74% with `Full`. With `k = 24` the default
+//! still gives elephant 99.86%, `Full` 99.14%; the noisy sphere at `k = 24`: 0.962°, 100%.)
+//! On the sphere, torus and noisy sphere no neighbourhood exceeds the surface-variation
+//! threshold, so the normals are bitwise those of `Full`; on elephant the mean neighbourhood
+//! used is 8.8 points (the trunk, tusks, ears and legs), on bunny00 15.9. Rejected: the plain
+//! "flattest prefix" rule (sphere 0.57°, torus 1.13°: above the 1° requirement; noisy sphere
+//! max 52°), see [`PcaScale::Adaptive`].
 
 pub mod orient;
 pub mod pca;
@@ -40,7 +68,8 @@ use crate::types::{Point3, Vector3};
 pub const MAX_AUTO_ORIENTATION_K: usize = 16;
 
 /// Default primary neighbours of the orientation graph ([`Orientation::Mst`] with
-/// `primary_k: None`).
+/// `primary_k: None`). Edges to the 6 nearest neighbours rarely cross a thin part; with all 16
+/// the tree takes cross edges on elephant.off (see the module docs: 98.99% → 99.86% outward).
 pub const DEFAULT_PRIMARY_K: usize = 6;
 
 /// How to orient the PCA normals.
@@ -75,7 +104,8 @@ impl Default for Orientation {
 pub struct NormalParams {
     /// Neighbourhood used for PCA. Default `Knn { k: 16 }`.
     pub neighbourhood: Neighbourhood,
-    /// Which part of each neighbourhood the plane is fitted to. Default [`PcaScale::Adaptive`].
+    /// Which part of each neighbourhood the plane is fitted to. Default [`PcaScale::Adaptive`]
+    /// with [`DEFAULT_MAX_SURFACE_VARIATION`]; [`PcaScale::Full`] is the plain fixed-`k` PCA.
     pub scale: PcaScale,
     /// Orientation step. Default `Mst { k: None }`.
     pub orientation: Orientation,
@@ -408,8 +438,16 @@ mod tests {
     fn truncation_and_separate_orientation_graph() {
         let grid: Vec<Point3> = (0..100).map(|i| Point3::new((i % 10) as f64, (i / 10) as f64, 0.0)).collect();
         for params in [
-            NormalParams { neighbourhood: Neighbourhood::Knn { k: 20 }, orientation: Orientation::Mst { k: None, primary_k: None }, ..Default::default() },
-            NormalParams { neighbourhood: Neighbourhood::Knn { k: 8 }, orientation: Orientation::Mst { k: Some(12), primary_k: None }, ..Default::default() },
+            NormalParams {
+                neighbourhood: Neighbourhood::Knn { k: 20 },
+                orientation: Orientation::Mst { k: None, primary_k: None },
+                ..Default::default()
+            },
+            NormalParams {
+                neighbourhood: Neighbourhood::Knn { k: 8 },
+                orientation: Orientation::Mst { k: Some(12), primary_k: None },
+                ..Default::default()
+            },
             NormalParams {
                 neighbourhood: Neighbourhood::Ball { radius: neighbourhood::Length::Absolute(1.5) },
                 orientation: Orientation::Mst { k: None, primary_k: None },

@@ -4,7 +4,9 @@
 //! [`orient_mst`]:
 //!
 //! 1. Graph: the symmetrized neighbourhood graph (`{i, j}` when either is a neighbour of the
-//!    other), each edge once.
+//!    other), each edge once. With [`orient_mst_with_primary`] an edge is *primary* when `j` is
+//!    among the first `primary_k` neighbours of `i` or vice versa; the others are *secondary*
+//!    and only join what the primary edges leave unconnected (weight offset, step 3).
 //! 2. Consistency of `{i, j}` with `e` the unit edge direction: `c = n_i · n_j − 2 (n_i · e)(n_j · e)`,
 //!    the dot product of `n_j` with `n_i` mirrored across the plane orthogonal to `e`. On a
 //!    circle through both points (the symmetric osculating circle of the chord) the mirrored
@@ -28,6 +30,12 @@
 //! consistency; larger `k` on this sparse model gives 10–40 for every variant (see the report in
 //! `tests/normals.rs`). Letting all oriented neighbours vote instead of the parent alone was
 //! tried and was not better.
+//!
+//! Primary edges (measured with [`crate::normals::estimate_normals`], PCA `k = 16`, elephant):
+//! the tree on all 16-neighbour edges orients 98.59% outward, on the 6 nearest (plus secondary
+//! edges for connectivity) 99.57%; with adaptive PCA ([`crate::normals::PcaScale::Adaptive`])
+//! 98.99% and 99.86%. The longer edges reach across the trunk and legs more often than the
+//! tangent term can veto. Sphere, torus and bunny00 are 100% either way.
 //!
 //! Failure modes: sheets thinner than the neighbourhood radius (both sides join in one
 //! neighbourhood) and sharp edges can make a whole branch of the tree flip; open surfaces have no
@@ -203,11 +211,16 @@ pub fn orient_mst_with_primary(
                     if ju == i {
                         continue;
                     }
-                    let back = graph.of(ju).iter().position(|&x| x as usize == i);
-                    if ju < i && back.is_some() {
-                        continue;
-                    }
-                    let primary = rank < primary_k || back.is_some_and(|r| r < primary_k);
+                    let theirs = graph.of(ju);
+                    let primary = if ju < i {
+                        // Produced from j's list if i is in it.
+                        match theirs.iter().position(|&x| x as usize == i) {
+                            Some(_) => continue,
+                            None => rank < primary_k,
+                        }
+                    } else {
+                        rank < primary_k || theirs[..theirs.len().min(primary_k)].contains(&(i as u32))
+                    };
                     let (a, b) = if i < ju { (i, ju) } else { (ju, i) };
                     let mut weight = edge_weight(points, normals_ro, a, b);
                     if !primary {

@@ -84,9 +84,9 @@ impl PcaScale {
         match *self {
             PcaScale::Full => Ok(()),
             PcaScale::Adaptive { max_surface_variation: v } if (0.0..=1.0 / 3.0).contains(&v) => Ok(()),
-            PcaScale::Adaptive { max_surface_variation: v } => Err(NormalsError::InvalidParameter(format!(
-                "max_surface_variation must be in [0, 1/3], got {v}"
-            ))),
+            PcaScale::Adaptive { max_surface_variation: v } => {
+                Err(NormalsError::InvalidParameter(format!("max_surface_variation must be in [0, 1/3], got {v}")))
+            }
         }
     }
 }
