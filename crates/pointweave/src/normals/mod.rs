@@ -45,7 +45,14 @@
 //! threshold, so the normals are bitwise those of `Full`; on elephant the mean neighbourhood
 //! used is 8.8 points (the trunk, tusks, ears and legs), on bunny00 15.9. Rejected: the plain
 //! "flattest prefix" rule (sphere 0.57°, torus 1.13°: above the 1° requirement; noisy sphere
-//! max 52°), see [`PcaScale::Adaptive`].
+//! max 52°), see [`PcaScale::Adaptive`]; a robust re-fit (fit, drop neighbours with residual
+//! above 2.5× the median, refit) at every point: sphere 0.44°, torus 1.11°, bunny00 3.30°,
+//! elephant 99.50% with `Full` and 99.82% with `Adaptive` — worse everywhere.
+//!
+//! Cost (1M-point sphere, the benchmark's cloud, interleaved runs in one session,
+//! `timing_1m_defaults_vs_previous`): whole stage 8.60 s with the previous defaults, 8.85 s
+//! with these (+3%): PCA unchanged (1.24 s; no neighbourhood exceeds the threshold), orientation
+//! 4.80 s → 5.13 s (the primary-edge test).
 
 pub mod orient;
 pub mod pca;
