@@ -15,8 +15,9 @@ and compares, per mesh:
 
 Conventions: our `genus` is null for a non-edge- or non-vertex-manifold mesh, where metrics.py
 still prints its formula (meaningless there): null against a non-manifold reference counts as
-agreement ("n/a"). metrics.py first welds vertices with equal float32 positions, and so does our
-check by default (`mesh::topology_report_welded`); the number welded is compared too
+agreement ("n/a"). metrics.py first welds vertices with equal float32 positions; our check by default
+welds bit-identical positions (`--weld exact`, which never merges distinct vertices; `--weld f32`
+mirrors metrics.py exactly) and gives the same numbers on every development mesh; the number welded is compared too
 (`welded_duplicate_vertices`; CGAL's oblong-shuffled and diplodocus have 2 each).
 
 Prints a table; exits 1 on any disagreement (or failed run), 0 otherwise.

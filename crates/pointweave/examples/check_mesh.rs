@@ -31,7 +31,8 @@ fn main() -> ExitCode {
         }
     };
     let m = TriMesh { vertices: data.cloud.positions, triangles: data.triangles };
-    let report = if no_weld { mesh::topology_report(&m) } else { mesh::topology_report_welded(&m) };
+    let report =
+        if no_weld { mesh::topology_report(&m) } else { mesh::topology_report_welded(&m, mesh::WeldRule::F32) };
     match report {
         Ok(report) => {
             println!("{}", serde_json::to_string_pretty(&report).expect("a report always serializes"));

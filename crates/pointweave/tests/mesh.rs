@@ -465,7 +465,7 @@ fn million_faces_timing() {
     let t0 = std::time::Instant::now();
     let r2 = mesh::topology_report(&shuffled).unwrap();
     let t1 = t0.elapsed();
-    let r3 = mesh::topology_report_welded(&shuffled).unwrap();
+    let r3 = mesh::topology_report_welded(&shuffled, mesh::WeldRule::F32).unwrap();
     println!("shuffled: report {t1:?}, welded report total {:?}", t0.elapsed());
     assert_eq!(r2, r);
     assert_eq!(r3, r);
@@ -498,7 +498,7 @@ fn real_meshes_have_their_catalogued_topology() {
         let Some(m) = data_mesh(name) else { return };
         let r = report(&m);
         assert_eq!((r.boundary_loops, r.genus), (loops, Some(genus)), "{name}: {r:?}");
-        assert_eq!(mesh::topology_report_welded(&m).unwrap(), r, "{name}: nothing to weld");
+        assert_eq!(mesh::topology_report_welded(&m, mesh::WeldRule::F32).unwrap(), r, "{name}: nothing to weld");
         let walked = mesh::boundary_loops(&m).unwrap();
         assert_eq!(walked.len(), loops, "{name}");
         assert_loops_well_ordered(&m, &walked);
@@ -513,10 +513,10 @@ fn welding_mirrors_the_reference_on_duplicated_seam_vertices() {
     let Some(m) = data_mesh("cgal/data/meshes/oblong-shuffled.off") else { return };
     let as_written = report(&m);
     assert_eq!((as_written.boundary_loops, as_written.euler_characteristic, as_written.closed), (1, 1, false));
-    let welded = mesh::topology_report_welded(&m).unwrap();
+    let welded = mesh::topology_report_welded(&m, mesh::WeldRule::F32).unwrap();
     assert_eq!((welded.welded_duplicate_vertices, welded.euler_characteristic, welded.genus), (2, 2, Some(0.0)));
     assert!(welded.closed && welded.vertices == as_written.vertices);
     let Some(m) = data_mesh("cgal/data/meshes/diplodocus.off") else { return };
-    let welded = mesh::topology_report_welded(&m).unwrap();
+    let welded = mesh::topology_report_welded(&m, mesh::WeldRule::F32).unwrap();
     assert_eq!((welded.welded_duplicate_vertices, welded.non_manifold_edges, welded.genus), (2, 2, None));
 }

@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use clap::Args;
+use pointweave::mesh::WeldRule;
 
 use crate::args::common::CommonArgs;
 use crate::report::{emit, Timings};
@@ -12,8 +13,24 @@ use crate::report::{emit, Timings};
 pub struct CheckArgs {
     /// Mesh file (ply, obj, off).
     pub mesh: PathBuf,
+    /// Which vertices to merge before the analysis: `exact` (bit-identical positions: duplicated
+    /// seam vertices), `f32` (positions equal in single precision, as ../shared/peers/metrics.py
+    /// does), or `none` (the connectivity exactly as written).
+    #[arg(long, value_enum, default_value_t = Weld::Exact)]
+    pub weld: Weld,
     #[command(flatten)]
     pub common: CommonArgs,
+}
+
+/// Vertex welding before the topology analysis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Weld {
+    /// Merge bit-identical positions.
+    Exact,
+    /// Merge positions equal in `f32`.
+    F32,
+    /// No merging.
+    None,
 }
 
 /// Runs `check`.
@@ -23,7 +40,11 @@ pub fn run(args: CheckArgs) -> anyhow::Result<()> {
     let data = timings.time("read", || super::read_input(&args.mesh))?;
     let mesh = pointweave::TriMesh { vertices: data.cloud.positions, triangles: data.triangles };
     let report = timings
-        .time("topology", || pointweave::mesh::topology_report(&mesh))
+        .time("topology", || match args.weld {
+            Weld::Exact => pointweave::mesh::topology_report_welded(&mesh, WeldRule::Exact),
+            Weld::F32 => pointweave::mesh::topology_report_welded(&mesh, WeldRule::F32),
+            Weld::None => pointweave::mesh::topology_report(&mesh),
+        })
         .map_err(|e| anyhow::anyhow!("{}: {e}", args.mesh.display()))?;
     let mut json = serde_json::to_value(&report)?;
     if let Some(obj) = json.as_object_mut() {

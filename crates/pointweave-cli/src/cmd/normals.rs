@@ -97,7 +97,7 @@ pub fn run(args: NormalsArgs) -> anyhow::Result<()> {
     };
     let mut timings = Timings::default();
     let mut data = timings.time("read", || super::read_input(&args.input))?;
-    let params = NormalParams { neighbourhood, orientation: orient };
+    let params = NormalParams { neighbourhood, orientation: orient, ..NormalParams::default() };
     let bar = Bar::new(args.common.show_progress());
     let result = timings
         .time("normals", || pointweave::normals::estimate_normals(&data.cloud.positions, &params, &bar))

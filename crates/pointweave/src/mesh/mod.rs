@@ -22,10 +22,12 @@
 //!
 //! # Welding
 //!
-//! `pointweave check` should use [`topology_report_welded`]: like the reference it first merges
-//! vertices with equal `f32` positions ([`weld_f32_duplicates`]), so duplicated seam vertices and
-//! triangle soups are analysed as the surface they describe; [`topology_report`] describes the
-//! arrays exactly as given.
+//! `pointweave check` uses [`topology_report_welded`] with [`WeldRule::Exact`]: it first merges
+//! vertices with bit-identical positions ([`weld_duplicates`]), so duplicated seam vertices and
+//! triangle soups are analysed as the surface they describe, without ever merging two distinct
+//! vertices (the reference, metrics.py, merges positions equal in `f32`, [`WeldRule::F32`], which
+//! at UTM-scale coordinates merges vertices centimetres apart; `pointweave check --weld f32`
+//! reproduces it). [`topology_report`] (`--weld none`) describes the arrays exactly as given.
 //!
 //! # Failure modes
 //!
@@ -55,7 +57,7 @@ mod weld;
 
 pub use report::{topology_report, topology_report_welded, TopologyReport};
 pub use topology::{EdgeUse, FaceAdjacency, MeshTopology};
-pub use weld::{weld_f32_duplicates, Welded};
+pub use weld::{weld_duplicates, WeldRule, Welded};
 
 use crate::types::TriMesh;
 

@@ -10,7 +10,7 @@ use crate::types::{first_non_finite, Point3, TriMesh};
 ///
 /// Every count mirrors the reference implementation (`../shared/peers/metrics.py mesh`, function
 /// `meshkit.topology`) on the same vertex and face arrays. metrics.py first *welds* vertices
-/// whose positions are equal in `f32`; [`topology_report_welded`] does the same (and is what
+/// whose positions are equal in `f32`; [`topology_report_welded`] with `WeldRule::F32` does the same (and is what
 /// reproduces the reference's numbers, e.g. on CGAL's `oblong-shuffled.off`, whose two duplicated
 /// seam vertices make it a disc as written and a closed sphere once welded), while
 /// [`topology_report`] describes the arrays exactly as given. Half-edges, edges and self-loop
@@ -104,19 +104,19 @@ pub fn topology_report(mesh: &TriMesh) -> Result<TopologyReport, MeshError> {
     TopologyReport::from_topology(&topology, &mesh.vertices)
 }
 
-/// The topology report of `mesh` after welding vertices with equal `f32` positions
-/// ([`super::weld_f32_duplicates`]), exactly as the reference computes it; `vertices` still counts
+/// The topology report of `mesh` after welding vertices with equal positions under `rule`
+/// ([`super::weld_duplicates`]; [`super::WeldRule::F32`] is exactly what the reference computes); `vertices` still counts
 /// the vertices as given and `welded_duplicate_vertices` says how many were merged.
 ///
 /// # Errors
 /// As [`topology_report`].
-pub fn topology_report_welded(mesh: &TriMesh) -> Result<TopologyReport, MeshError> {
+pub fn topology_report_welded(mesh: &TriMesh, rule: super::WeldRule) -> Result<TopologyReport, MeshError> {
     super::validate(mesh)?;
-    let (_, kept) = super::weld::weld_map(mesh);
+    let (_, kept) = super::weld::weld_map(mesh, rule);
     if kept.len() == mesh.vertices.len() {
         return topology_report(mesh); // nothing to weld
     }
-    let welded = super::weld_f32_duplicates(mesh)?;
+    let welded = super::weld_duplicates(mesh, rule)?;
     let mut report = topology_report(&welded.mesh)?;
     report.vertices = mesh.vertices.len();
     report.welded_duplicate_vertices = welded.merged;
@@ -335,7 +335,7 @@ mod tests {
         m.triangles[3] = [4, 3, 2];
         let as_given = topology_report(&m).unwrap();
         assert_eq!((as_given.closed, as_given.boundary_loops, as_given.welded_duplicate_vertices), (false, 1, 0));
-        let welded = topology_report_welded(&m).unwrap();
+        let welded = topology_report_welded(&m, super::super::WeldRule::F32).unwrap();
         assert_eq!(
             welded,
             TopologyReport { vertices: 5, welded_duplicate_vertices: 1, ..topology_report(&tetrahedron()).unwrap() }

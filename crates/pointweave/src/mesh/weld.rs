@@ -5,7 +5,21 @@ use rustc_hash::FxHashMap;
 use super::{validate_indices, MeshError};
 use crate::types::TriMesh;
 
-/// A mesh whose coincident vertices were merged; see [`weld_f32_duplicates`].
+/// Which positions count as the same vertex when welding.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum WeldRule {
+    /// Bit-identical `f64` coordinates (with `-0.0` equal to `0.0`). The default of `pointweave
+    /// check`: it merges only true duplicates (seam vertices written twice), so two distinct
+    /// vertices are never merged, also at UTM-scale coordinates.
+    #[default]
+    Exact,
+    /// Coordinates equal once rounded to `f32`: what `../shared/peers/metrics.py mesh` does. At
+    /// coordinates around 1e6 this merges vertices up to ~0.06 apart; use it only to reproduce the
+    /// reference's numbers.
+    F32,
+}
+
+/// A mesh whose coincident vertices were merged; see [`weld_duplicates`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Welded {
     /// The welded mesh: one vertex per distinct position (in order of first occurrence, at the
@@ -17,10 +31,10 @@ pub struct Welded {
     pub new_index: Vec<u32>,
 }
 
-/// Merges vertices whose positions are equal once rounded to `f32` (coordinate-wise, `-0.0` equal
-/// to `0.0`), keeping the first occurrence. This is what `../shared/peers/metrics.py mesh` does
-/// before computing any topology (it turns triangle soups and files with duplicated seam vertices
-/// into meshes), so [`super::topology_report_welded`] uses it to reproduce the reference's numbers.
+/// Merges vertices whose positions are equal under `rule` (coordinate-wise, `-0.0` equal to `0.0`),
+/// keeping the first occurrence. `../shared/peers/metrics.py mesh` does this with
+/// [`WeldRule::F32`] before computing any topology (it turns triangle soups and files with
+/// duplicated seam vertices into meshes); [`super::topology_report_welded`] uses it.
 ///
 /// Triangles are kept as they are, only re-indexed: a triangle with two merged corners becomes
 /// degenerate. O(V + F) expected (hashing).
@@ -28,9 +42,9 @@ pub struct Welded {
 /// # Errors
 /// [`MeshError::IndexOutOfRange`] or [`MeshError::TooLarge`]; positions are not checked (NaN
 /// coordinates are never equal, so such vertices are never merged).
-pub fn weld_f32_duplicates(mesh: &TriMesh) -> Result<Welded, MeshError> {
+pub fn weld_duplicates(mesh: &TriMesh, rule: WeldRule) -> Result<Welded, MeshError> {
     validate_indices(mesh.vertices.len(), &mesh.triangles)?;
-    let (new_index, kept) = weld_map(mesh);
+    let (new_index, kept) = weld_map(mesh, rule);
     let vertices: Vec<_> = kept.iter().map(|&i| mesh.vertices[i as usize]).collect();
     let triangles = mesh.triangles.iter().map(|t| t.map(|i| new_index[i as usize])).collect();
     let merged = mesh.vertices.len() - vertices.len();
@@ -38,18 +52,20 @@ pub fn weld_f32_duplicates(mesh: &TriMesh) -> Result<Welded, MeshError> {
 }
 
 /// The new index of every vertex and the old index of every kept vertex.
-pub(crate) fn weld_map(mesh: &TriMesh) -> (Vec<u32>, Vec<u32>) {
-    let mut first: FxHashMap<[u32; 3], u32> = FxHashMap::default();
+pub(crate) fn weld_map(mesh: &TriMesh, rule: WeldRule) -> (Vec<u32>, Vec<u32>) {
+    let key = |c: f64| -> u64 {
+        match rule {
+            WeldRule::Exact => (c + 0.0).to_bits(),
+            WeldRule::F32 => u64::from(((c as f32) + 0.0).to_bits()),
+        }
+    };
+    let mut first: FxHashMap<[u64; 3], u32> = FxHashMap::default();
     first.reserve(mesh.vertices.len());
     let mut kept = Vec::with_capacity(mesh.vertices.len());
     let mut new_index = Vec::with_capacity(mesh.vertices.len());
     for (old, p) in mesh.vertices.iter().enumerate() {
         let next = kept.len() as u32;
-        let index = if p.is_nan() {
-            next
-        } else {
-            *first.entry(p.to_array().map(|c| ((c as f32) + 0.0).to_bits())).or_insert(next)
-        };
+        let index = if p.is_nan() { next } else { *first.entry(p.to_array().map(key)).or_insert(next) };
         if index == next {
             kept.push(old as u32);
         }
@@ -77,7 +93,8 @@ mod tests {
             ],
             triangles: vec![[0, 1, 4], [2, 4, 3]],
         };
-        let w = weld_f32_duplicates(&m).unwrap();
+        let w = weld_duplicates(&m, WeldRule::F32).unwrap();
+        assert_eq!(weld_duplicates(&m, WeldRule::Exact).unwrap().merged, 1, "only -0.0 vs 0.0 is exact");
         assert_eq!(w.merged, 2);
         assert_eq!(w.new_index, vec![0, 1, 0, 1, 2, 3, 4]);
         assert_eq!(w.mesh.triangles, vec![[0, 1, 2], [0, 2, 1]]);
