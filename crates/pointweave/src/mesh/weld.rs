@@ -80,6 +80,23 @@ mod tests {
     use crate::types::Point3;
 
     #[test]
+    fn exact_rule_merges_only_bit_identical_positions() {
+        let big = 5.7e6;
+        let m = TriMesh {
+            vertices: vec![
+                Point3::new(big, 0.0, 0.0),
+                Point3::new(big, 1.0, 0.0),
+                Point3::new(big + 0.01, 0.0, 0.0), // equal to vertex 0 in f32, distinct in f64
+                Point3::new(big, -0.0, 0.0),       // an exact duplicate of vertex 0
+            ],
+            triangles: vec![[0, 1, 2], [3, 2, 1]],
+        };
+        let exact = weld_duplicates(&m, WeldRule::Exact).unwrap();
+        assert_eq!(exact.new_index, vec![0, 1, 2, 0]);
+        assert_eq!(weld_duplicates(&m, WeldRule::F32).unwrap().new_index, vec![0, 1, 0, 0]);
+    }
+
+    #[test]
     fn welds_f32_equal_positions_and_keeps_the_first() {
         let m = TriMesh {
             vertices: vec![
@@ -94,7 +111,7 @@ mod tests {
             triangles: vec![[0, 1, 4], [2, 4, 3]],
         };
         let w = weld_duplicates(&m, WeldRule::F32).unwrap();
-        assert_eq!(weld_duplicates(&m, WeldRule::Exact).unwrap().merged, 1, "only -0.0 vs 0.0 is exact");
+        assert_eq!(weld_duplicates(&m, WeldRule::Exact).unwrap().merged, 0, "1e-60 and 1e-12 apart are distinct");
         assert_eq!(w.merged, 2);
         assert_eq!(w.new_index, vec![0, 1, 0, 1, 2, 3, 4]);
         assert_eq!(w.mesh.triangles, vec![[0, 1, 2], [0, 2, 1]]);
@@ -104,6 +121,9 @@ mod tests {
     #[test]
     fn out_of_range_index_is_an_error() {
         let m = TriMesh { vertices: vec![Point3::ZERO], triangles: vec![[0, 0, 1]] };
-        assert!(matches!(weld_f32_duplicates(&m), Err(MeshError::IndexOutOfRange { face: 0, corner: 2, .. })));
+        assert!(matches!(
+            weld_duplicates(&m, WeldRule::Exact),
+            Err(MeshError::IndexOutOfRange { face: 0, corner: 2, .. })
+        ));
     }
 }
