@@ -7,7 +7,7 @@ use clap::Args;
 /// Output file and encoding.
 #[derive(Args, Debug, Clone)]
 pub struct OutputArgs {
-    /// Output file; the format comes from the extension (ply, obj, off, xyz, pcd, las, laz).
+    /// Output file; the format comes from the extension (ply, obj, off, stl, xyz, pcd, las, laz).
     #[arg(short = 'o', long = "output", value_name = "OUT")]
     pub output: PathBuf,
     /// Write text instead of binary where the format has both (PLY, PCD).

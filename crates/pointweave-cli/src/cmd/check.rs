@@ -11,7 +11,7 @@ use crate::report::{emit, Timings};
 /// Arguments of `check`.
 #[derive(Args, Debug)]
 pub struct CheckArgs {
-    /// Mesh file (ply, obj, off).
+    /// Mesh file (ply, obj, off, stl).
     pub mesh: PathBuf,
     /// Which vertices to merge before the analysis: `exact` (bit-identical positions: duplicated
     /// seam vertices), `f32` (positions equal in single precision, as ../shared/peers/metrics.py

@@ -31,7 +31,7 @@ pub fn run(args: ConvertArgs) -> anyhow::Result<()> {
     let mut timings = Timings::default();
     let mut data = timings.time("read", || super::read_input(&args.input))?;
     let format = pointweave::io::Format::from_path(&args.output)?;
-    let holds_topology = matches!(format, Format::Ply | Format::Obj | Format::Off);
+    let holds_topology = matches!(format, Format::Ply | Format::Obj | Format::Off | Format::Stl);
     let mut dropped = None;
     if !holds_topology && (!data.triangles.is_empty() || !data.edges.is_empty() || !data.polylines.is_empty()) {
         dropped = Some(

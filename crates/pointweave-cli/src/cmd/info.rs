@@ -11,7 +11,7 @@ use crate::report::{emit, Timings};
 /// Arguments of `info`.
 #[derive(Args, Debug)]
 pub struct InfoArgs {
-    /// Input file (ply, obj, off, xyz, pcd, las, laz).
+    /// Input file (ply, obj, off, stl, xyz, pcd, las, laz).
     pub input: PathBuf,
     #[command(flatten)]
     pub common: CommonArgs,

@@ -18,6 +18,7 @@ pub mod obj;
 pub mod off;
 pub mod pcd;
 pub mod ply;
+pub mod stl;
 pub mod xyz;
 
 use std::path::{Path, PathBuf};
@@ -34,6 +35,8 @@ pub enum Format {
     Obj,
     /// Object File Format.
     Off,
+    /// STL triangle soup (ascii or binary); vertices are welded on reading.
+    Stl,
     /// Plain text, one point per line (`x y z` or `x y z nx ny nz`).
     Xyz,
     /// Point Cloud Library PCD (ascii or binary).
@@ -50,6 +53,7 @@ impl Format {
         ("ply", Format::Ply),
         ("obj", Format::Obj),
         ("off", Format::Off),
+        ("stl", Format::Stl),
         ("xyz", Format::Xyz),
         ("txt", Format::Xyz),
         ("csv", Format::Xyz),
@@ -129,7 +133,7 @@ pub enum IoError {
         source: std::io::Error,
     },
     /// The extension names no known format.
-    #[error("{}: unknown file format `.{extension}` (known: ply, obj, off, xyz/txt/csv/pts, pcd, las, laz)", path.display())]
+    #[error("{}: unknown file format `.{extension}` (known: ply, obj, off, stl, xyz/txt/csv/pts, pcd, las, laz)", path.display())]
     UnknownFormat {
         /// The file.
         path: PathBuf,
@@ -178,6 +182,7 @@ pub fn read(path: &Path) -> Result<Dataset, IoError> {
         Format::Ply => ply::read(path),
         Format::Obj => obj::read(path),
         Format::Off => off::read(path),
+        Format::Stl => stl::read(path),
         Format::Xyz => xyz::read(path),
         Format::Pcd => pcd::read(path),
         Format::Las | Format::Laz => read_las(path),
@@ -194,6 +199,7 @@ pub fn write(path: &Path, data: &Dataset, options: &WriteOptions) -> Result<(), 
         Format::Ply => ply::write(path, data, options),
         Format::Obj => obj::write(path, data, options),
         Format::Off => off::write(path, data, options),
+        Format::Stl => stl::write(path, data, options),
         Format::Xyz => xyz::write(path, data, options),
         Format::Pcd => pcd::write(path, data, options),
         Format::Las | Format::Laz => write_las(path, data, options),
