@@ -113,6 +113,17 @@ mod tests {
     }
 
     #[test]
+    fn unions_merge_sets() {
+        let mut uf = UnionFind::new(5);
+        assert!(uf.union(0, 1));
+        assert!(uf.union(3, 4));
+        assert!(!uf.union(1, 0));
+        assert!(uf.union(1, 4));
+        assert_eq!(uf.find(0), uf.find(3));
+        assert_ne!(uf.find(2), uf.find(0));
+    }
+
+    #[test]
     fn long_chain_is_one_set() {
         let n = 100_000;
         let mut uf = UnionFind::new(n);

@@ -1,7 +1,7 @@
 //! Boundary loops of a triangle mesh: their number and the ordered vertex cycles.
 
-use super::union_find::UnionFind;
 use super::{EdgeUse, MeshTopology};
+use crate::graph::UnionFind;
 use crate::types::Polyline;
 
 const NONE: u32 = u32::MAX;

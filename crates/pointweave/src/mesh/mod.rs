@@ -52,7 +52,6 @@
 mod boundary;
 mod report;
 mod topology;
-mod union_find;
 mod weld;
 
 pub use report::{topology_report, topology_report_welded, TopologyReport};

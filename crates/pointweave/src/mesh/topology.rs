@@ -354,7 +354,7 @@ impl MeshTopology {
     /// corner union-find (test oracle for `non_manifold_vertices`).
     #[cfg(test)]
     fn corner_fans(&self) -> Vec<u32> {
-        let mut uf = super::union_find::UnionFind::new(3 * self.num_faces());
+        let mut uf = crate::graph::UnionFind::new(3 * self.num_faces());
         // Corner of a use at the smaller (resp. larger) end of its edge; for a self-loop the
         // "smaller" end is the tail, as in the reference.
         let ends = |u: &EdgeUse| {
@@ -384,25 +384,15 @@ impl MeshTopology {
     /// components and the component of every face; components are numbered 0, 1, … in order of
     /// their smallest face.
     pub fn face_components(&self) -> (usize, Vec<u32>) {
-        let mut uf = super::union_find::UnionFind::new(self.num_faces());
+        let mut uf = crate::graph::UnionFind::new(self.num_faces());
         for e in 0..self.num_edges() {
             let uses = self.edge_uses(e);
             for u in &uses[1..] {
                 uf.union(uses[0].face, u.face);
             }
         }
-        let mut label_of_root = vec![u32::MAX; self.num_faces()];
-        let mut labels = Vec::with_capacity(self.num_faces());
-        let mut count = 0u32;
-        for f in 0..self.num_faces() as u32 {
-            let r = uf.find(f) as usize;
-            if label_of_root[r] == u32::MAX {
-                label_of_root[r] = count;
-                count += 1;
-            }
-            labels.push(label_of_root[r]);
-        }
-        (count as usize, labels)
+        // `labels` numbers sets in order of their smallest element, i.e. of their smallest face.
+        (uf.set_count(), uf.labels())
     }
 }
 
