@@ -57,7 +57,7 @@ fn main() -> ExitCode {
         Ok(Ok(())) => ExitCode::SUCCESS,
         Ok(Err(e)) => {
             eprintln!("error: {}", one_line(&e));
-            ExitCode::from(1)
+            ExitCode::from(if e.is::<args::UsageError>() { 2 } else { 1 })
         }
         Err(_) => ExitCode::from(1),
     }

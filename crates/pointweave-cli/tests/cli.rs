@@ -57,6 +57,22 @@ fn usage_errors_exit_2() {
     assert_eq!(run(&["normals", "in.xyz"]).status.code(), Some(2), "missing -o");
     assert_eq!(run(&["normals", "in.xyz", "-o", "x.ply", "--k", "abc"]).status.code(), Some(2));
     assert_eq!(run(&["--help"]).status.code(), Some(0));
+    // Flag combinations that make no sense are usage errors too, reported before any work.
+    let bunny = repo_file("testdata/bunny.xyz");
+    let b = bunny.to_str().unwrap();
+    for extra in [
+        &["--orient", "viewpoint"][..],
+        &["--orient", "none", "--orient-k", "4"],
+        &["--pca-scale", "full", "--max-surface-variation", "0.1"],
+        &["--radius=-1"],
+        &["-j", "0"],
+    ] {
+        let mut a = vec!["normals", b, "-o", "/nonexistent-dir/x.ply"];
+        a.extend_from_slice(extra);
+        let o = run(&a);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {}", stderr(&o));
+        assert_eq!(stderr(&o).lines().count(), 1, "{extra:?}: {}", stderr(&o));
+    }
 }
 
 #[test]

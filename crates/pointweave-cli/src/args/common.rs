@@ -20,7 +20,9 @@ impl CommonArgs {
     /// Applies the thread count to the global rayon pool.
     pub fn apply(&self) -> anyhow::Result<()> {
         if let Some(n) = self.threads {
-            anyhow::ensure!(n >= 1, "--threads must be at least 1");
+            if n == 0 {
+                crate::usage_bail!("--threads must be at least 1");
+            }
             rayon::ThreadPoolBuilder::new()
                 .num_threads(n)
                 .build_global()

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 use pointweave::neighbourhood::{Length, Neighbourhood};
-use pointweave::normals::{NormalParams, Orientation, OrientationOutcome};
+use pointweave::normals::{NormalParams, Orientation, OrientationOutcome, PcaScale};
 use pointweave::Point3;
 use serde_json::json;
 
@@ -23,6 +23,15 @@ pub enum Orient {
     Viewpoint,
     /// Unoriented (the sign of each normal is arbitrary).
     None,
+}
+
+/// How much of each neighbourhood the plane is fitted to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Scale {
+    /// The whole neighbourhood.
+    Full,
+    /// The largest flat enough prefix among 16/12/8/6 neighbours.
+    Adaptive,
 }
 
 /// Arguments of `normals`.
@@ -44,6 +53,23 @@ pub struct NormalsArgs {
     /// Orientation method (default: mst, or viewpoint when --viewpoint is given).
     #[arg(long, value_enum)]
     pub orient: Option<Orient>,
+    /// Fit the plane to the whole neighbourhood (`full`: plain fixed-size PCA), or shrink it to
+    /// 12, 8 or 6 neighbours where the full fit is not flat (`adaptive`, the default: thin parts
+    /// and sharp bends get normals from their own side).
+    #[arg(long, value_enum, default_value_t = Scale::Adaptive)]
+    pub pca_scale: Scale,
+    /// With --pca-scale adaptive: the largest surface variation λ0/(λ0+λ1+λ2) accepted as flat
+    /// (default 0.02; range 0 to 1/3).
+    #[arg(long, value_name = "S")]
+    pub max_surface_variation: Option<f64>,
+    /// With --orient mst: neighbours per point in the orientation graph (default: the PCA k, at
+    /// most 16).
+    #[arg(long, value_name = "K")]
+    pub orient_k: Option<usize>,
+    /// With --orient mst: nearest neighbours whose edges build the spanning tree (default 6);
+    /// the other edges of the orientation graph only join what these leave apart.
+    #[arg(long, value_name = "K")]
+    pub orient_primary_k: Option<usize>,
     /// Viewpoint `x,y,z` for --orient viewpoint.
     #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
     pub viewpoint: Option<Point3>,
@@ -74,7 +100,9 @@ fn neighbourhood(args: &NormalsArgs) -> anyhow::Result<Neighbourhood> {
         (None, None) => None,
     };
     if let Some(Length::Absolute(r) | Length::Spacings(r)) = radius {
-        anyhow::ensure!(r.is_finite() && r > 0.0, "the radius must be a positive number, got {r}");
+        if !(r.is_finite() && r > 0.0) {
+            crate::usage_bail!("the radius must be a positive number, got {r}");
+        }
     }
     Ok(match (radius, args.k) {
         (None, k) => Neighbourhood::Knn { k: k.unwrap_or(16) },
@@ -89,15 +117,24 @@ pub fn run(args: NormalsArgs) -> anyhow::Result<()> {
     pointweave::io::Format::from_path(&args.output.output)?;
     let neighbourhood = neighbourhood(&args)?;
     let orient = match (args.orient, args.viewpoint) {
-        (Some(Orient::Viewpoint), None) => anyhow::bail!("--orient viewpoint needs --viewpoint x,y,z"),
+        (Some(Orient::Viewpoint), None) => crate::usage_bail!("--orient viewpoint needs --viewpoint x,y,z"),
         (Some(Orient::Viewpoint) | None, Some(v)) => Orientation::Viewpoint(v),
-        (Some(Orient::Mst) | None, None) => Orientation::default(),
+        (Some(Orient::Mst) | None, None) => Orientation::Mst { k: args.orient_k, primary_k: args.orient_primary_k },
         (Some(Orient::None), None) => Orientation::None,
-        (Some(o), Some(_)) => anyhow::bail!("--viewpoint only applies to --orient viewpoint, not {o:?}"),
+        (Some(o), Some(_)) => crate::usage_bail!("--viewpoint only applies to --orient viewpoint, not {o:?}"),
+    };
+    if !matches!(orient, Orientation::Mst { .. }) && (args.orient_k.is_some() || args.orient_primary_k.is_some()) {
+        crate::usage_bail!("--orient-k and --orient-primary-k apply to --orient mst only");
+    }
+    let scale = match (args.pca_scale, args.max_surface_variation) {
+        (Scale::Full, None) => PcaScale::Full,
+        (Scale::Full, Some(_)) => crate::usage_bail!("--max-surface-variation applies to --pca-scale adaptive only"),
+        (Scale::Adaptive, None) => PcaScale::default(),
+        (Scale::Adaptive, Some(s)) => PcaScale::Adaptive { max_surface_variation: s },
     };
     let mut timings = Timings::default();
     let mut data = timings.time("read", || super::read_input(&args.input))?;
-    let params = NormalParams { neighbourhood, orientation: orient, ..NormalParams::default() };
+    let params = NormalParams { neighbourhood, scale, orientation: orient };
     let bar = Bar::new(args.common.show_progress());
     let result = timings
         .time("normals", || pointweave::normals::estimate_normals(&data.cloud.positions, &params, &bar))
@@ -114,6 +151,7 @@ pub fn run(args: NormalsArgs) -> anyhow::Result<()> {
         "output": args.output.output.display().to_string(),
         "points": data.cloud.positions.len(),
         "neighbourhood": params.neighbourhood,
+        "pca_scale": params.scale,
         "orientation": result.orientation,
         "flags": flags,
         "timings": timings.to_json(),
