@@ -373,76 +373,16 @@ mod real_models {
     }
 }
 
-/// Figures of every shape under the variants of the defaults (run with `--ignored --nocapture`;
-/// the real models need `POINTWEAVE_DATA`). The numbers are quoted in the `normals` module docs.
+/// On a clean, densely sampled sphere every full 16-neighbour fit is flat, so the adaptive scale
+/// keeps it: the default normals equal plain fixed-size PCA bit for bit (the speed comparison of
+/// the two lives in `benches/benches/normals.rs`, the accuracy table of all variants in
+/// `benches/src/bin/normals_variants.rs`).
 #[test]
-#[ignore = "report: prints a table"]
-fn report_variants() {
-    let mut shapes_: Vec<(String, Vec<Point3>, Vec<Vector3>)> = Vec::new();
-    let s = shapes::sphere(20_000, 1.0, SEED_SPHERE);
-    shapes_.push(("sphere 20k".into(), s.points.clone(), s.normals.clone()));
-    let t = shapes::torus(20_000, 1.0, 0.5, SEED_TORUS);
-    shapes_.push(("torus 20k".into(), t.points, t.normals));
-    let ns = shapes::add_noise(&s, 0.002, SEED_NOISE);
-    shapes_.push(("noisy sphere".into(), ns.points, ns.normals));
-    if let Some(dir) = std::env::var_os("POINTWEAVE_DATA") {
-        for m in ["bunny00", "elephant"] {
-            let path = std::path::PathBuf::from(&dir).join(format!("cgal/data/meshes/{m}.off"));
-            let (p, n) = real_models::vertex_cloud(&path);
-            let keep: Vec<usize> = (0..p.len()).filter(|&i| n[i] != Vector3::ZERO).collect();
-            // Orphan vertices (no faces) are kept in the cloud but not scored: score via NaN-free subset.
-            shapes_.push((m.into(), p, keep.iter().map(|&i| n[i]).collect()));
-            shapes_.last_mut().unwrap().2 = n;
-        }
-    }
-    for (name, points, reference) in &shapes_ {
-        for k in [16usize, 24] {
-            for scale in [PcaScale::Full, PcaScale::default()] {
-                for primary in [6usize, 8, 16] {
-                    let params = NormalParams {
-                        neighbourhood: Neighbourhood::Knn { k },
-                        scale,
-                        orientation: Orientation::Mst { k: None, primary_k: Some(primary) },
-                    };
-                    let r = run(points, &params);
-                    let keep: Vec<usize> = (0..points.len()).filter(|&i| reference[i] != Vector3::ZERO).collect();
-                    let est: Vec<Vector3> = keep.iter().map(|&i| r.normals()[i]).collect();
-                    let refn: Vec<Vector3> = keep.iter().map(|&i| reference[i]).collect();
-                    let f = figures(&est, &refn);
-                    let used = r.pca.neighbours_used.iter().map(|&u| u as f64).sum::<f64>() / points.len() as f64;
-                    println!(
-                        "{name:>12} k {k:2} {scale:?} primary {primary:2}: mean {:.3}° max {:.1}° outward {:.3}% (used {used:.1})",
-                        f.mean_unoriented_deg,
-                        f.max_unoriented_deg,
-                        100.0 * f.outward
-                    );
-                }
-            }
-        }
-    }
-}
-
-/// Interleaved wall-clock comparison on the benchmark's 1M-point sphere (radius 10, seed
-/// `0xbe7c_0003`) of the defaults against the previous defaults (`Full` PCA, tree on all 16
-/// neighbours). Run with `--release --ignored --nocapture`; the numbers are in the module docs.
-#[test]
-#[ignore = "timing: 1M points"]
-fn timing_1m_defaults_vs_previous() {
-    let points = shapes::sphere(1_000_000, 10.0, 0xbe7c_0003).points;
-    let previous = NormalParams {
-        scale: PcaScale::Full,
-        orientation: Orientation::Mst { k: None, primary_k: Some(16) },
-        ..Default::default()
-    };
-    let mut normals = Vec::new();
-    for rep in 0..3 {
-        for (name, p) in [("previous", previous), ("default", NormalParams::default())] {
-            let t = std::time::Instant::now();
-            let r = run(&points, &p);
-            println!("rep {rep} {name:>8}: {:.3} s total, {:?}", t.elapsed().as_secs_f64(), r.timings);
-            normals.push(r.pca.normals);
-        }
-    }
-    // On the sphere the two give the same normals.
-    assert_eq!(normals[0], normals[1]);
+fn adaptive_scale_keeps_full_fits_on_a_smooth_sphere() {
+    let points = shapes::sphere(20_000, 10.0, 0xbe7c_0003).points;
+    let full = NormalParams { scale: PcaScale::Full, ..Default::default() };
+    let a = run(&points, &full);
+    let b = run(&points, &NormalParams::default());
+    assert_eq!(a.pca.normals, b.pca.normals);
+    assert!(b.pca.neighbours_used.iter().all(|&u| u == 16));
 }
