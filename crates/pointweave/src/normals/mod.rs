@@ -27,7 +27,7 @@
 //! # Measured defaults
 //!
 //! Mean unoriented error against the reference normals and fraction oriented outward, kNN
-//! `k = 16` (`report_variants` in `tests/normals.rs`; sphere and torus: testkit, 20 000
+//! `k = 16` (`benches/src/bin/normals_variants.rs`; sphere and torus: testkit, 20 000
 //! points, torus `R = 1, r = 0.5`; noisy: the sphere plus σ = 0.002 Gaussian noise; bunny00 and
 //! elephant: vertices of the CGAL meshes, reference = area-weighted vertex normals):
 //!
@@ -49,8 +49,7 @@
 //! above 2.5× the median, refit) at every point: sphere 0.44°, torus 1.11°, bunny00 3.30°,
 //! elephant 99.50% with `Full` and 99.82% with `Adaptive` — worse everywhere.
 //!
-//! Cost (1M-point sphere, the benchmark's cloud, interleaved runs in one session,
-//! `timing_1m_defaults_vs_previous`): whole stage 8.60 s with the previous defaults, 8.85 s
+//! Cost (1M-point sphere, interleaved runs of both settings in one session): whole stage 8.60 s with the previous defaults, 8.85 s
 //! with these (+3%): PCA unchanged (1.24 s; no neighbourhood exceeds the threshold), orientation
 //! 4.80 s → 5.13 s (the primary-edge test).
 
