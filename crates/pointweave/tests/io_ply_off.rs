@@ -8,32 +8,14 @@ use std::path::{Path, PathBuf};
 
 use pointweave::io::{self, off, ply, Dataset, IoError, WriteOptions};
 use pointweave::{Point3, PointCloud, Polyline, Vector3};
-
-/// SplitMix64: small, seeded, good enough for test data.
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-}
+use pointweave_testkit::Rng;
 
 const SEED_DATASET: u64 = 0x5eed_0001;
 const SEED_LARGE: u64 = 0x5eed_0002;
 const SEED_MUTATION: u64 = 0x5eed_0003;
 
 fn dataset(seed: u64, n: usize, normals: bool, colours: bool, faces: bool, edges: bool) -> Dataset {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let positions: Vec<Point3> =
         (0..n).map(|_| Point3::new(rng.uniform() * 2.0 - 1.0, rng.uniform() * 1e-3, rng.uniform() * 1e3)).collect();
     let mut data = Dataset::from_cloud(PointCloud::from_positions(positions));
@@ -292,7 +274,7 @@ fn off_round_trip_with_and_without_attributes() {
 /// UTM-like coordinates (10^6 offsets) with sub-millimetre detail survive every format exactly.
 #[test]
 fn large_coordinates_survive_exactly() {
-    let mut rng = Rng(SEED_LARGE);
+    let mut rng = Rng::new(SEED_LARGE);
     let positions: Vec<Point3> = (0..500)
         .map(|_| {
             Point3::new(
@@ -607,7 +589,7 @@ property list uchar short l\nelement thing 1\nproperty list ushort double d\n";
         V::F64(0.5),
     ];
     originals.push(("slow.ply", binary_file(header, true, &values)));
-    let mut rng = Rng(SEED_MUTATION);
+    let mut rng = Rng::new(SEED_MUTATION);
     let mut outcomes = [0usize; 2];
     for round in 0..3000 {
         let (name, original) = &originals[round % originals.len()];

@@ -5,28 +5,7 @@ use std::path::{Path, PathBuf};
 
 use pointweave::io::{self, Dataset, IoError, Quantization, WriteOptions};
 use pointweave::{Point3, PointCloud, Polyline, Vector3};
-
-/// SplitMix64: a tiny seeded generator so these tests do not depend on other crates' progress.
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n.max(1) as u64) as usize
-    }
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-}
+use pointweave_testkit::Rng;
 
 fn bits(p: Point3) -> [u64; 3] {
     p.to_array().map(f64::to_bits)
@@ -41,7 +20,7 @@ fn assert_bit_exact(a: &[Point3], b: &[Point3]) {
 
 /// A seeded cloud at `scale` with awkward (non-decimal) coordinates, unit normals and colours.
 fn cloud(seed: u64, n: usize, scale: f64, normals: bool, colors: bool) -> PointCloud {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let positions: Vec<Point3> =
         (0..n).map(|_| Point3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)) * scale).collect();
     let normals = normals.then(|| {
@@ -108,7 +87,7 @@ mod roundtrips {
     fn obj_mesh_with_normals_texcoords_colours_and_polylines() {
         let dir = tempfile::tempdir().unwrap();
         let c = cloud(21, 60, 1.0, true, true);
-        let mut rng = Rng(22);
+        let mut rng = Rng::new(22);
         let triangles: Vec<[u32; 3]> =
             (0..80).map(|_| [rng.below(60) as u32, rng.below(60) as u32, rng.below(60) as u32]).collect();
         let texcoords: Vec<[f64; 2]> = (0..60).map(|_| [rng.uniform(), rng.uniform()]).collect();
@@ -165,7 +144,7 @@ mod roundtrips {
 
     /// UTM-like coordinates with millimetre detail: x ≈ 5e5, y ≈ 5.7e6, z ≈ 100.
     fn utm(seed: u64, n: usize, colors: bool) -> PointCloud {
-        let mut rng = Rng(seed);
+        let mut rng = Rng::new(seed);
         let mm = |rng: &mut Rng, base: f64, spread: f64| ((base + rng.range(0.0, spread)) * 1000.0).round() / 1000.0;
         let positions = (0..n)
             .map(|_| {
@@ -198,7 +177,7 @@ mod roundtrips {
     fn laz_is_compressed_and_las_with_given_quantization_is_exact() {
         let dir = tempfile::tempdir().unwrap();
         let q = Quantization { scale: [0.01, 0.01, 0.001], offset: [400_000.0, 5_000_000.0, 0.0] };
-        let mut rng = Rng(42);
+        let mut rng = Rng::new(42);
         let positions: Vec<Point3> = (0..3000)
             .map(|_| {
                 let n = [rng.below(1 << 30) as f64, rng.below(1 << 30) as f64, rng.below(1 << 20) as f64];
@@ -505,7 +484,7 @@ mod fuzz {
         let dir = tempfile::tempdir().unwrap();
         let original = write_file(dir.path(), name, valid);
         io::read(&original).expect("the unmutated file reads");
-        let mut rng = Rng(seed);
+        let mut rng = Rng::new(seed);
         let (mut ok, mut failed) = (0usize, 0usize);
         for round in 0..rounds {
             let mut bytes = valid.to_vec();
@@ -539,7 +518,7 @@ mod fuzz {
 
     fn mesh() -> Dataset {
         let c = cloud(61, 12, 1.0, true, true);
-        let mut rng = Rng(62);
+        let mut rng = Rng::new(62);
         Dataset {
             triangles: (0..10).map(|_| [rng.below(12) as u32, rng.below(12) as u32, rng.below(12) as u32]).collect(),
             polylines: vec![Polyline { indices: vec![0, 1, 2], closed: true }],

@@ -11,40 +11,11 @@ use pointweave::spatial::{
     BruteForce, Connectivity, HashGrid, HashGridError, KdTree, Neighbour, Octree, OctreeParams, SpatialIndex, VoxelKey,
 };
 use pointweave::{Aabb, Point3};
+use pointweave_testkit::{shapes, Rng};
 
-/// SplitMix64: a small seeded generator so these tests do not depend on the testkit.
-struct Rng(u64);
-
-impl Rng {
-    fn new(seed: u64) -> Self {
-        Self(seed)
-    }
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-    fn point(&mut self) -> Point3 {
-        Point3::new(self.unit(), self.unit(), self.unit())
-    }
-    fn direction(&mut self) -> Point3 {
-        loop {
-            let p = self.point() * 2.0 - Point3::ONE;
-            let l = p.length();
-            if l > 0.1 && l <= 1.0 {
-                return p / l;
-            }
-        }
-    }
+/// A uniform point in `[0, 1)³` (three `uniform()` draws).
+fn point(rng: &mut Rng) -> Point3 {
+    Point3::new(rng.uniform(), rng.uniform(), rng.uniform())
 }
 
 const SEED_UNIFORM: u64 = 0x5eed_0001;
@@ -57,21 +28,19 @@ const SEED_QUERIES: u64 = 0x5eed_0007;
 const SEED_THREADS: u64 = 0x5eed_0008;
 
 fn uniform(n: usize, seed: u64) -> Vec<Point3> {
-    let mut rng = Rng::new(seed);
-    (0..n).map(|_| rng.point()).collect()
+    shapes::uniform_cube(n, seed)
 }
 
 /// The named test clouds.
 fn clouds() -> Vec<(&'static str, Vec<Point3>)> {
     let mut out = Vec::new();
     out.push(("uniform cube", uniform(1500, SEED_UNIFORM)));
-    let mut rng = Rng::new(SEED_SPHERE);
-    out.push(("sphere surface", (0..1500).map(|_| rng.direction() * 2.0).collect()));
+    out.push(("sphere surface", shapes::sphere(1500, 2.0, SEED_SPHERE).points));
     let mut rng = Rng::new(SEED_CLUSTERED);
-    let centres: Vec<Point3> = (0..8).map(|_| rng.point() * 10.0).collect();
+    let centres: Vec<Point3> = (0..8).map(|_| point(&mut rng) * 10.0).collect();
     out.push((
         "clustered",
-        (0..1500).map(|_| centres[rng.below(centres.len())] + (rng.point() - Point3::splat(0.5)) * 0.05).collect(),
+        (0..1500).map(|_| centres[rng.below(centres.len())] + (point(&mut rng) - Point3::splat(0.5)) * 0.05).collect(),
     ));
     let mut rng = Rng::new(SEED_DUPLICATES);
     let mut dup = uniform(1350, SEED_DUPLICATES ^ 1);
@@ -93,7 +62,7 @@ fn clouds() -> Vec<(&'static str, Vec<Point3>)> {
     out.push(("all identical", vec![Point3::new(1.5, -2.0, 3.0); 300]));
     let mut rng = Rng::new(SEED_COLLINEAR);
     let (a, d) = (Point3::new(1.0, 2.0, 3.0), Point3::new(0.3, -0.2, 0.9));
-    out.push(("collinear", (0..1000).map(|_| a + d * (rng.unit() * 100.0).floor() * 0.01).collect()));
+    out.push(("collinear", (0..1000).map(|_| a + d * (rng.uniform() * 100.0).floor() * 0.01).collect()));
     let base = uniform(1000, SEED_SCALES);
     out.push(("tiny scale 1e-9", base.iter().map(|p| *p * 1e-9).collect()));
     out.push(("huge scale 1e9", base.iter().map(|p| *p * 1e9).collect()));
@@ -111,7 +80,7 @@ fn outside_queries(points: &[Point3], count: usize) -> Vec<Point3> {
     let b = Aabb::from_points(points).unwrap();
     let size = b.size().max(Point3::splat(b.size().max_element().max(1e-300)));
     let mut rng = Rng::new(SEED_QUERIES);
-    (0..count).map(|_| b.min - size * 0.25 + (rng.point() * 1.5) * size).collect()
+    (0..count).map(|_| b.min - size * 0.25 + (point(&mut rng) * 1.5) * size).collect()
 }
 
 fn scale_of(points: &[Point3]) -> f64 {
@@ -390,8 +359,26 @@ fn hash_grid_keys_round_trip_and_out_of_range_is_an_error() {
     assert!(grid.len() <= 1331 && grid.len() >= 990, "{}", grid.len());
     let keys = grid.sorted_keys();
     assert!(keys.windows(2).all(|w| w[0].pack() < w[1].pack()));
-    let inner = VoxelKey::new(5, 5, 5).unwrap();
-    assert_eq!(grid.occupied_neighbours(inner, Connectivity::Face6).len(), 6);
+    // Face neighbours of every inner voxel against the hand-built six keys that are occupied; with
+    // ~5 points per cell nearly every inner voxel has all six occupied.
+    let mut full = 0;
+    for (i, j, k) in (1..9).flat_map(|i| (1..9).flat_map(move |j| (1..9).map(move |k| (i, j, k)))) {
+        let key = VoxelKey::new(i, j, k).unwrap();
+        let mut expected: Vec<u64> =
+            [(i - 1, j, k), (i + 1, j, k), (i, j - 1, k), (i, j + 1, k), (i, j, k - 1), (i, j, k + 1)]
+                .into_iter()
+                .map(|(a, b, c)| VoxelKey::new(a, b, c).unwrap())
+                .filter(|n| grid.contains(*n))
+                .map(VoxelKey::pack)
+                .collect();
+        expected.sort_unstable();
+        let mut got: Vec<u64> =
+            grid.occupied_neighbours(key, Connectivity::Face6).into_iter().map(VoxelKey::pack).collect();
+        got.sort_unstable();
+        assert_eq!(got, expected, "voxel ({i}, {j}, {k})");
+        full += usize::from(got.len() == 6);
+    }
+    assert!(full >= 8 * 8 * 8 * 9 / 10, "only {full} of 512 inner voxels have six occupied face neighbours");
     // Out of range: 2^21 cells of 1e-3 is about 2097 units.
     let far = [Point3::ZERO, Point3::new(0.0, 0.0, 3000.0)];
     match HashGrid::from_points(&far, 1e-3) {

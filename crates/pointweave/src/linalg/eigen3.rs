@@ -255,37 +255,17 @@ pub fn symmetric_eigen3_jacobi(m: [[f64; 3]; 3]) -> SymmetricEigen3 {
 mod tests {
     use super::*;
 
-    /// SplitMix64: a tiny seeded generator for the tests.
-    struct Rng(u64);
-    impl Rng {
-        fn next_u64(&mut self) -> u64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^ (z >> 31)
-        }
-        fn uniform(&mut self) -> f64 {
-            (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-        }
-        fn signed(&mut self) -> f64 {
-            2.0 * self.uniform() - 1.0
-        }
-        fn unit(&mut self) -> Vector3 {
-            loop {
-                let v = Vector3::new(self.signed(), self.signed(), self.signed());
-                let l = v.length();
-                if l > 0.1 && l <= 1.0 {
-                    return v / l;
-                }
-            }
-        }
+    use pointweave_testkit::Rng;
+
+    /// Uniform in `[-1, 1)`.
+    fn signed(rng: &mut Rng) -> f64 {
+        rng.range(-1.0, 1.0)
     }
 
     /// Q diag(d) Qᵀ with a random rotation Q.
     fn from_spectrum(rng: &mut Rng, d: [f64; 3]) -> [[f64; 3]; 3] {
-        let a = rng.unit();
-        let b = a.cross(rng.unit()).normalize();
+        let a = rng.unit_vector();
+        let b = a.cross(rng.unit_vector()).normalize();
         let c = a.cross(b);
         let q = [a, b, c];
         let mut m = [[0.0; 3]; 3];
@@ -376,7 +356,7 @@ mod tests {
 
     #[test]
     fn agrees_with_nalgebra_on_seeded_random_matrices() {
-        let mut rng = Rng(0x5EED_E163);
+        let mut rng = Rng::new(0x5EED_E163);
         for case in 0..4000 {
             let kind = case % 8;
             let scale = [1.0, 1e-12, 1e12, 1e-3, 1e3][case % 5];
@@ -386,7 +366,7 @@ mod tests {
                     let mut m = [[0.0; 3]; 3];
                     for i in 0..3 {
                         for j in i..3 {
-                            m[i][j] = rng.signed() * scale;
+                            m[i][j] = signed(&mut rng) * scale;
                             m[j][i] = m[i][j];
                         }
                     }
@@ -404,13 +384,13 @@ mod tests {
                 }
                 // Two equal eigenvalues.
                 3 => {
-                    let x = rng.signed() * scale;
-                    let d = [x, x, rng.signed() * scale];
+                    let x = signed(&mut rng) * scale;
+                    let d = [x, x, signed(&mut rng) * scale];
                     from_spectrum(&mut rng, d)
                 }
                 4 => {
-                    let x = rng.signed() * scale;
-                    let d = [rng.signed() * scale, x, x];
+                    let x = signed(&mut rng) * scale;
+                    let d = [signed(&mut rng) * scale, x, x];
                     from_spectrum(&mut rng, d)
                 }
                 // Nearly equal eigenvalues.
@@ -423,14 +403,14 @@ mod tests {
                 6 => {
                     let mut m = [[0.0; 3]; 3];
                     for (i, row) in m.iter_mut().enumerate() {
-                        row[i] = rng.signed() * scale;
+                        row[i] = signed(&mut rng) * scale;
                     }
                     m
                 }
                 // Covariance-like, thin plane far from isotropic, plus triple eigenvalue.
                 _ => {
                     if case % 16 == 7 {
-                        let x = rng.signed() * scale;
+                        let x = signed(&mut rng) * scale;
                         from_spectrum(&mut rng, [x, x, x])
                     } else {
                         from_spectrum(&mut rng, [1e-10 * scale, 0.3 * scale, scale])
@@ -445,10 +425,10 @@ mod tests {
     fn planar_covariance_gives_plane_normal() {
         // Points on the plane z = 0.3 x - 0.2 y: the normal is (−0.3, 0.2, 1) normalised.
         let n = Vector3::new(-0.3, 0.2, 1.0).normalize();
-        let mut rng = Rng(7);
+        let mut rng = Rng::new(7);
         let pts: Vec<Vector3> = (0..30)
             .map(|_| {
-                let (x, y) = (rng.signed(), rng.signed());
+                let (x, y) = (signed(&mut rng), signed(&mut rng));
                 Vector3::new(x, y, 0.3 * x - 0.2 * y)
             })
             .collect();
