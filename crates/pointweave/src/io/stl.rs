@@ -142,9 +142,14 @@ fn starts_with_solid(bytes: &[u8]) -> bool {
     rest.len() >= 5 && rest[..5].eq_ignore_ascii_case(b"solid") && rest.get(5).is_none_or(|b| b.is_ascii_whitespace())
 }
 
-/// Whether `bytes` holds control characters that never occur in text (NUL and the like).
+/// Whether `b` is a control character that never occurs in text (NUL and the like).
+fn is_binary_byte(b: u8) -> bool {
+    b < 0x20 && !matches!(b, b'\t' | b'\n' | b'\r' | 0x0b | 0x0c)
+}
+
+/// Whether `bytes` holds control characters that never occur in text.
 fn looks_binary(bytes: &[u8]) -> bool {
-    bytes.iter().any(|&b| b < 0x20 && !matches!(b, b'\t' | b'\n' | b'\r' | 0x0b | 0x0c))
+    bytes.iter().any(|&b| is_binary_byte(b))
 }
 
 /// Builds the welded mesh: bit-identical positions share one index, in order of first occurrence.
@@ -259,6 +264,14 @@ impl<'a> Tokens<'a> {
 
 /// Parses an ascii STL file (known to start with `solid`).
 fn parse_ascii(path: &Path, bytes: &[u8]) -> Result<Dataset, IoError> {
+    if let Some(at) = bytes.iter().position(|&b| is_binary_byte(b)) {
+        let line = 1 + bytes[..at].iter().filter(|&&b| b == b'\n').count();
+        return Err(IoError::malformed(
+            path,
+            format!("line {line} (byte {at})"),
+            format!("control byte 0x{:02x} is not text", bytes[at]),
+        ));
+    }
     let mut toks = Tokens { data: bytes, pos: 0, line: 1 };
     let mut welder = Welder::with_capacity(bytes.len() / MIN_ASCII_FACET);
     let mut facet: u64 = 0;
