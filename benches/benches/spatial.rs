@@ -14,6 +14,7 @@ use pointweave::neighbourhood::{self, Neighbourhood};
 use pointweave::progress::NoProgress;
 use pointweave::spatial::{morton, KdTree, Octree, SpatialIndex};
 use pointweave::Point3;
+use pointweave_testkit::shapes;
 use rayon::prelude::*;
 
 fn main() {
@@ -23,40 +24,16 @@ fn main() {
 const N: usize = 1_000_000;
 const K: usize = 16;
 
-/// SplitMix64, seeded: the same clouds on every run.
-fn unit_stream(seed: u64) -> impl FnMut() -> f64 {
-    let mut s = seed;
-    move || {
-        s = s.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = s;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
+/// Seeded clouds (testkit generators): the same clouds on every run.
 fn cube() -> &'static [Point3] {
     static CLOUD: OnceLock<Vec<Point3>> = OnceLock::new();
-    CLOUD.get_or_init(|| {
-        let mut u = unit_stream(0xbe7c_0001);
-        (0..N).map(|_| Point3::new(u(), u(), u())).collect()
-    })
+    CLOUD.get_or_init(|| shapes::uniform_cube(N, 0xbe7c_0001))
 }
 
+/// Uniform on the sphere of radius 10 (z uniform in [-1, 1], angle uniform).
 fn sphere() -> &'static [Point3] {
     static CLOUD: OnceLock<Vec<Point3>> = OnceLock::new();
-    CLOUD.get_or_init(|| {
-        let mut u = unit_stream(0xbe7c_0002);
-        (0..N)
-            .map(|_| {
-                // Uniform on the sphere: z uniform in [-1, 1], angle uniform.
-                let z = 2.0 * u() - 1.0;
-                let t = std::f64::consts::TAU * u();
-                let r = (1.0 - z * z).sqrt();
-                Point3::new(r * t.cos(), r * t.sin(), z) * 10.0
-            })
-            .collect()
-    })
+    CLOUD.get_or_init(|| shapes::sphere(N, 10.0, 0xbe7c_0002).points)
 }
 
 fn cloud(name: &str) -> &'static [Point3] {

@@ -159,15 +159,13 @@ mod tests {
 
     #[test]
     fn matches_brute_force_on_seeded_random_graphs() {
-        let mut state = 0x5EED_0057u64;
-        let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 33) as u32
-        };
+        const SEED: u64 = 0x5EED_0057;
+        let mut rng = pointweave_testkit::Rng::new(SEED);
         for _case in 0..200 {
-            let n = 2 + (next() % 6) as usize;
-            let m = (next() % 12) as usize;
-            let edges: Vec<_> = (0..m).map(|_| e(next() % n as u32, next() % n as u32, (next() % 5) as f64)).collect();
+            let n = 2 + rng.below(6);
+            let m = rng.below(12);
+            let edges: Vec<_> =
+                (0..m).map(|_| e(rng.below(n) as u32, rng.below(n) as u32, rng.below(5) as f64)).collect();
             let f = minimum_spanning_forest(n, &edges).unwrap();
             let mut uf = UnionFind::new(n);
             for ed in &edges {

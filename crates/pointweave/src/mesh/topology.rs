@@ -488,13 +488,10 @@ mod tests {
     #[test]
     fn local_fans_match_the_global_corner_union_find() {
         // Random triangle soups over few vertices: degenerate faces, self-loops, non-manifold
-        // edges and pinch vertices all occur. Seeded LCG.
+        // edges and pinch vertices all occur.
         const SEED: u64 = 0xFA45;
-        let mut state = SEED;
-        let mut next = |n: u32| {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((state >> 33) % n as u64) as u32
-        };
+        let mut rng = pointweave_testkit::Rng::new(SEED);
+        let mut next = |n: u32| rng.below(n as usize) as u32;
         let mut non_manifold_seen = 0;
         for trial in 0..300 {
             let nv = 3 + next(10);

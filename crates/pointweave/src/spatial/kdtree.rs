@@ -410,12 +410,7 @@ mod tests {
     use crate::spatial::BruteForce;
 
     fn lcg_points(n: usize, seed: u64) -> Vec<Point3> {
-        let mut s = seed;
-        let mut next = move || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
-        (0..n).map(|_| Point3::new(next(), next(), next())).collect()
+        pointweave_testkit::shapes::uniform_cube(n, seed)
     }
 
     #[test]

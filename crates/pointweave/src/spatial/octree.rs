@@ -347,12 +347,9 @@ mod tests {
     use crate::spatial::BruteForce;
 
     fn points(n: usize, seed: u64) -> Vec<Point3> {
-        let mut s = seed;
-        let mut next = move || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
-        (0..n).map(|_| Point3::new(next(), next() * 0.5, next() * 0.01)).collect()
+        // A flat box [0, 1) x [0, 0.5) x [0, 0.01): the octree must cope with very unequal extents.
+        let mut rng = pointweave_testkit::Rng::new(seed);
+        (0..n).map(|_| Point3::new(rng.uniform(), rng.uniform() * 0.5, rng.uniform() * 0.01)).collect()
     }
 
     #[test]
@@ -367,7 +364,16 @@ mod tests {
             for j in c.start as usize..c.end as usize {
                 let p = tree.leaf_points[j];
                 assert!(p.cmpge(c.min).all() && p.cmple(c.max).all());
-                assert!(p.cmpge(c.center - h).all() && p.cmple(c.center + h).all());
+                // The nominal cube `center ± side/2` is computed in floating point (`center = min +
+                // side/2`, then `center - side/2`), so it may miss the tight box by a rounding:
+                // allow 2 ulps of the magnitudes involved.
+                let slack = Point3::splat(2.0 * f64::EPSILON * (c.center.abs().max_element() + c.side));
+                assert!(
+                    p.cmpge(c.center - h - slack).all() && p.cmple(c.center + h + slack).all(),
+                    "point {j} {p} outside the cube of centre {} side {}",
+                    c.center,
+                    c.side
+                );
             }
         }
         let mut ids = tree.ids.clone();
