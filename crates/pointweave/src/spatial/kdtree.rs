@@ -128,7 +128,10 @@ impl KdTree {
         }
     }
 
-    fn knn_small(&self, node: usize, q: Point3, best: &mut SortedBest<'_>, exclude: u32) {
+    /// Depth-first kNN descent, nearer child first, skipping a subtree only when its box is
+    /// strictly farther than the current bound. Generic over the candidate list (sorted array for
+    /// small `k`, heap for large `k`); both see the same candidates in the same order.
+    fn knn_descend<B: Candidates>(&self, node: usize, q: Point3, best: &mut B, exclude: u32) {
         let n = &self.nodes[node];
         if n.left == NONE {
             let (start, end) = (n.start as usize, n.end as usize);
@@ -139,7 +142,7 @@ impl KdTree {
                     *slot = (*p - q).length_squared();
                 }
                 for (j, &d2) in (start..end).zip(&d) {
-                    if d2 <= best.bound {
+                    if d2 <= best.bound() {
                         let index = self.ids[j];
                         if index != exclude {
                             best.push(d2, index);
@@ -150,7 +153,7 @@ impl KdTree {
             }
             for j in start..end {
                 let d2 = (self.leaf_points[j] - q).length_squared();
-                if d2 <= best.bound {
+                if d2 <= best.bound() {
                     let index = self.ids[j];
                     if index != exclude {
                         best.push(d2, index);
@@ -163,36 +166,10 @@ impl KdTree {
         let da = box_distance_squared(q, self.nodes[a].min, self.nodes[a].max);
         let db = box_distance_squared(q, self.nodes[b].min, self.nodes[b].max);
         let (first, d_first, second, d_second) = if da <= db { (a, da, b, db) } else { (b, db, a, da) };
-        if d_first <= best.bound {
-            self.knn_small(first, q, best, exclude);
-            if d_second <= best.bound {
-                self.knn_small(second, q, best, exclude);
-            }
-        }
-    }
-
-    fn knn_heap(&self, node: usize, q: Point3, best: &mut HeapBest, exclude: u32) {
-        let n = &self.nodes[node];
-        if n.left == NONE {
-            for j in n.start as usize..n.end as usize {
-                let d2 = (self.leaf_points[j] - q).length_squared();
-                if d2 <= best.bound {
-                    let index = self.ids[j];
-                    if index != exclude {
-                        best.push(d2, index);
-                    }
-                }
-            }
-            return;
-        }
-        let (a, b) = (n.left as usize, n.right as usize);
-        let da = box_distance_squared(q, self.nodes[a].min, self.nodes[a].max);
-        let db = box_distance_squared(q, self.nodes[b].min, self.nodes[b].max);
-        let (first, d_first, second, d_second) = if da <= db { (a, da, b, db) } else { (b, db, a, da) };
-        if d_first <= best.bound {
-            self.knn_heap(first, q, best, exclude);
-            if d_second <= best.bound {
-                self.knn_heap(second, q, best, exclude);
+        if d_first <= best.bound() {
+            self.knn_descend(first, q, best, exclude);
+            if d_second <= best.bound() {
+                self.knn_descend(second, q, best, exclude);
             }
         }
     }
@@ -217,10 +194,10 @@ impl SpatialIndex for KdTree {
             out.truncate(k);
         } else if k <= SMALL_K {
             let mut best = SortedBest { k, bound: max2, list: out };
-            self.knn_small(0, query, &mut best, exclude);
+            self.knn_descend(0, query, &mut best, exclude);
         } else {
             let mut best = HeapBest { k, bound: max2, heap: BinaryHeap::with_capacity(k + 1) };
-            self.knn_heap(0, query, &mut best, exclude);
+            self.knn_descend(0, query, &mut best, exclude);
             out.extend(best.heap.into_iter().map(|Key(distance_squared, index)| Neighbour { index, distance_squared }));
             out.sort_unstable_by(Neighbour::cmp_key);
         }
@@ -252,6 +229,15 @@ fn precedes(d2: f64, index: u32, bd2: f64, bindex: u32) -> bool {
     d2 < bd2 || (d2 == bd2 && index < bindex)
 }
 
+/// A bounded list of the best `k` candidates in `(distance_squared, index)` order.
+trait Candidates {
+    /// The squared distance a new candidate may not exceed: the limit while the list is not
+    /// full, then the k-th distance.
+    fn bound(&self) -> f64;
+    /// Offers a candidate with `d2 <= bound()`.
+    fn push(&mut self, d2: f64, index: u32);
+}
+
 /// The best `k` candidates as a sorted array (small `k`). `bound` is the squared distance a new
 /// candidate may not exceed: the limit while the list is not full, then the k-th distance.
 struct SortedBest<'a> {
@@ -260,8 +246,12 @@ struct SortedBest<'a> {
     list: &'a mut Vec<Neighbour>,
 }
 
-impl SortedBest<'_> {
-    /// Offers a candidate with `d2 <= bound`.
+impl Candidates for SortedBest<'_> {
+    #[inline]
+    fn bound(&self) -> f64 {
+        self.bound
+    }
+
     #[inline]
     fn push(&mut self, d2: f64, index: u32) {
         let list = &mut *self.list;
@@ -315,7 +305,12 @@ struct HeapBest {
     heap: BinaryHeap<Key>,
 }
 
-impl HeapBest {
+impl Candidates for HeapBest {
+    #[inline]
+    fn bound(&self) -> f64 {
+        self.bound
+    }
+
     #[inline]
     fn push(&mut self, d2: f64, index: u32) {
         if self.heap.len() == self.k {
