@@ -228,3 +228,19 @@ fn read_las(path: &Path) -> Result<Dataset, IoError> {
 fn write_las(path: &Path, _data: &Dataset, _options: &WriteOptions) -> Result<(), IoError> {
     read_las(path).map(|_| ())
 }
+
+/// The `Malformed` error of a reader that met a vertex with a NaN or infinite coordinate
+/// (shared by the OFF and PLY readers so the message is the same): `location` is the reader's
+/// own (line or byte), `index` the vertex.
+pub(crate) fn non_finite_vertex(
+    path: &Path,
+    location: String,
+    index: impl std::fmt::Display,
+    p: crate::types::Point3,
+) -> IoError {
+    IoError::malformed(
+        path,
+        location,
+        format!("vertex {index} has a non-finite coordinate ({}, {}, {})", p.x, p.y, p.z),
+    )
+}

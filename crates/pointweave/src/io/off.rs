@@ -195,11 +195,7 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<Dataset, IoError> {
         }
         let p = Point3::new(values[0], values[1], values[2]);
         if !p.is_finite() {
-            return Err(IoError::malformed(
-                path,
-                loc(),
-                format!("vertex {index} has a non-finite coordinate ({}, {}, {})", p.x, p.y, p.z),
-            ));
+            return Err(super::non_finite_vertex(path, loc(), index, p));
         }
         positions.push(p);
         if let Some(nv) = normal_values.as_mut() {

@@ -406,6 +406,51 @@ struct Builder {
     edges_seen: bool,
 }
 
+/// The vertex columns being read: positions always, each optional attribute when the header
+/// declares it. Shared by the ascii and both binary vertex readers.
+struct VertexColumns {
+    positions: Vec<Point3>,
+    normals: Option<Vec<Vector3>>,
+    colours: Option<Vec<[u8; 3]>>,
+    tex: Option<Vec<[f64; 2]>>,
+}
+
+impl VertexColumns {
+    /// Empty columns with room for `capacity` vertices.
+    fn with_capacity(capacity: usize, has_normals: bool, has_colours: bool, has_tex: bool) -> Self {
+        Self {
+            positions: Vec::with_capacity(capacity),
+            normals: has_normals.then(|| Vec::with_capacity(capacity)),
+            colours: has_colours.then(|| Vec::with_capacity(capacity)),
+            tex: has_tex.then(|| Vec::with_capacity(capacity)),
+        }
+    }
+
+    /// Appends one vertex; attributes the file does not declare are dropped. `p` must already be
+    /// checked finite by the caller (which knows how to locate the error).
+    #[inline]
+    fn push(&mut self, p: Point3, n: [f64; 3], c: [u8; 3], t: [f64; 2]) {
+        self.positions.push(p);
+        if let Some(nv) = self.normals.as_mut() {
+            nv.push(Vector3::from_array(n));
+        }
+        if let Some(cv) = self.colours.as_mut() {
+            cv.push(c);
+        }
+        if let Some(tv) = self.tex.as_mut() {
+            tv.push(t);
+        }
+    }
+
+    /// Moves the columns into the builder.
+    fn finish(self, b: &mut Builder) {
+        b.data.cloud.positions = self.positions;
+        b.normals = self.normals;
+        b.colours = self.colours;
+        b.texcoords = self.tex;
+    }
+}
+
 /// Checks a face/edge index value, returning it as `u32`.
 fn check_index(
     path: &Path,
@@ -627,11 +672,7 @@ fn read_ascii(path: &Path, bytes: &[u8], header: &Header, b: &mut Builder) -> Re
                     .iter()
                     .map(|p| matches!(p.kind, PropertyKind::Scalar(s) if s.is_float()))
                     .collect();
-                let positions = &mut b.data.cloud.positions;
-                positions.reserve(capacity);
-                let mut normals = has_normals.then(|| Vec::with_capacity(capacity));
-                let mut colours = has_colours.then(|| Vec::with_capacity(capacity));
-                let mut tex = has_tex.then(|| Vec::with_capacity(capacity));
+                let mut columns = VertexColumns::with_capacity(capacity, has_normals, has_colours, has_tex);
                 for index in 0..element.count {
                     let (line_no, line) = lines.next_record().ok_or_else(|| missing(&lines, index))?;
                     let loc = || format!("line {line_no}, vertex {index}");
@@ -660,26 +701,11 @@ fn read_ascii(path: &Path, bytes: &[u8], header: &Header, b: &mut Builder) -> Re
                     cur.finish(path, &loc)?;
                     let p = Point3::from_array(p);
                     if !p.is_finite() {
-                        return Err(IoError::malformed(
-                            path,
-                            loc(),
-                            format!("vertex {index} has a non-finite coordinate ({}, {}, {})", p.x, p.y, p.z),
-                        ));
+                        return Err(super::non_finite_vertex(path, loc(), index, p));
                     }
-                    positions.push(p);
-                    if let Some(nv) = normals.as_mut() {
-                        nv.push(Vector3::from_array(n));
-                    }
-                    if let Some(cv) = colours.as_mut() {
-                        cv.push(c);
-                    }
-                    if let Some(tv) = tex.as_mut() {
-                        tv.push(t);
-                    }
+                    columns.push(p, n, c, t);
                 }
-                b.normals = normals;
-                b.colours = colours;
-                b.texcoords = tex;
+                columns.finish(b);
             }
             "face" => {
                 mark_seen(path, &mut b.faces_seen, name)?;
@@ -1030,16 +1056,9 @@ fn read_binary_vertices(
 ) -> Result<(), IoError> {
     let (roles, has_normals, has_colours, has_tex) = vertex_roles(path, element)?;
     let little = cur.little;
-    let mut positions = Vec::with_capacity(count);
-    let mut normals = has_normals.then(|| Vec::with_capacity(count));
-    let mut colours = has_colours.then(|| Vec::with_capacity(count));
-    let mut tex = has_tex.then(|| Vec::with_capacity(count));
+    let mut columns = VertexColumns::with_capacity(count, has_normals, has_colours, has_tex);
     let non_finite = |index: usize, byte: usize, p: Point3| {
-        IoError::malformed(
-            path,
-            format!("vertex {index} (byte {byte})"),
-            format!("vertex {index} has a non-finite coordinate ({}, {}, {})", p.x, p.y, p.z),
-        )
+        super::non_finite_vertex(path, format!("vertex {index} (byte {byte})"), index, p)
     };
     if let Some(size) = element.fixed_record_size() {
         // Fast path: one slice, fixed offsets.
@@ -1073,14 +1092,15 @@ fn read_binary_vertices(
             if !p.is_finite() {
                 return Err(non_finite(index, start + index * size, p));
             }
-            positions.push(p);
-            if let Some(nv) = normals.as_mut() {
+            // Attributes are decoded only when declared (this is the hot path for large files).
+            columns.positions.push(p);
+            if let Some(nv) = columns.normals.as_mut() {
                 nv.push(Vector3::new(get(rec, fields[3]), get(rec, fields[4]), get(rec, fields[5])));
             }
-            if let Some(cv) = colours.as_mut() {
+            if let Some(cv) = columns.colours.as_mut() {
                 cv.push([6, 7, 8].map(|s| colour_channel(get(rec, fields[s]), fields[s].ty.is_float())));
             }
-            if let Some(tv) = tex.as_mut() {
+            if let Some(tv) = columns.tex.as_mut() {
                 tv.push([get(rec, fields[9]), get(rec, fields[10])]);
             }
         }
@@ -1114,22 +1134,10 @@ fn read_binary_vertices(
             if !p.is_finite() {
                 return Err(non_finite(index, start, p));
             }
-            positions.push(p);
-            if let Some(nv) = normals.as_mut() {
-                nv.push(Vector3::from_array(n));
-            }
-            if let Some(cv) = colours.as_mut() {
-                cv.push(c);
-            }
-            if let Some(tv) = tex.as_mut() {
-                tv.push(t);
-            }
+            columns.push(p, n, c, t);
         }
     }
-    b.data.cloud.positions = positions;
-    b.normals = normals;
-    b.colours = colours;
-    b.texcoords = tex;
+    columns.finish(b);
     Ok(())
 }
 
