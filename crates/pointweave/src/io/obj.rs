@@ -383,31 +383,9 @@ pub fn read(path: &Path) -> Result<Dataset, IoError> {
 /// per vertex, a position is not finite, or an index is out of range; [`IoError::Os`] when
 /// writing fails.
 pub fn write(path: &Path, data: &Dataset, _options: &WriteOptions) -> Result<(), IoError> {
-    let unsupported = |message: String| IoError::Unsupported { path: path.to_path_buf(), message };
+    super::ply::check_for_write(path, data)?;
     let cloud = &data.cloud;
-    cloud.validate().map_err(|e| unsupported(e.to_string()))?;
     let n = cloud.len();
-    if let Some(i) = cloud.first_non_finite() {
-        return Err(unsupported(format!("vertex {i} has a non-finite coordinate")));
-    }
-    if let Some(t) = &data.texcoords {
-        if t.len() != n {
-            return Err(unsupported(format!("{} texture coordinates for {n} vertices", t.len())));
-        }
-    }
-    let check = |what: &str, k: usize, idx: &[u32]| match idx.iter().find(|&&i| i as usize >= n) {
-        Some(i) => Err(unsupported(format!("{what} {k} references vertex {i} but there are {n} vertices"))),
-        None => Ok(()),
-    };
-    for (k, t) in data.triangles.iter().enumerate() {
-        check("triangle", k, t)?;
-    }
-    for (k, e) in data.edges.iter().enumerate() {
-        check("edge", k, e)?;
-    }
-    for (k, p) in data.polylines.iter().enumerate() {
-        check("polyline", k, &p.indices)?;
-    }
     write_atomic(path, |w| {
         let e = os_err(path);
         writeln!(w, "# written by pointweave: {n} vertices, {} triangles", data.triangles.len()).map_err(&e)?;

@@ -1153,7 +1153,7 @@ fn le_f32(rec: &[u8], offset: usize) -> f64 {
 // ---------------------------------------------------------------------------------------------
 
 /// Checks that `data` is consistent before writing: attribute lengths, finite coordinates and
-/// indices inside the vertex list. Shared by the PLY and OFF writers.
+/// indices inside the vertex list. Shared by the PLY, OFF, OBJ and STL writers.
 pub(crate) fn check_for_write(path: &Path, data: &Dataset) -> Result<(), IoError> {
     let unsupported = |message: String| IoError::Unsupported { path: path.to_path_buf(), message };
     data.cloud.validate().map_err(|e| unsupported(format!("cannot write: {e}")))?;
