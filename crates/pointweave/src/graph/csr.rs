@@ -154,6 +154,36 @@ impl CsrGraph {
         &self.targets[self.offsets[i]..self.offsets[i + 1]]
     }
 
+    /// Breadth-first search from `root` over the vertices not yet `visited`, calling
+    /// `visit(parent, child)` once per tree edge in BFS order (a vertex's children in adjacency
+    /// order). Marks `root` and every reached vertex in `visited`; does nothing if `root` is
+    /// already visited. `queue` is scratch space (cleared first), so repeated searches over all
+    /// components reuse one allocation.
+    ///
+    /// # Panics
+    /// If `visited.len() != self.len()` or `root` is not a vertex.
+    pub fn bfs_tree(&self, root: u32, visited: &mut [bool], queue: &mut Vec<u32>, mut visit: impl FnMut(u32, u32)) {
+        assert_eq!(visited.len(), self.len(), "bfs_tree: one visited flag per vertex");
+        if visited[root as usize] {
+            return;
+        }
+        visited[root as usize] = true;
+        queue.clear();
+        queue.push(root);
+        let mut head = 0;
+        while head < queue.len() {
+            let v = queue[head];
+            head += 1;
+            for &w in self.neighbours(v as usize) {
+                if !visited[w as usize] {
+                    visited[w as usize] = true;
+                    visit(v, w);
+                    queue.push(w);
+                }
+            }
+        }
+    }
+
     /// Degree of vertex `i`.
     pub fn degree(&self, i: usize) -> usize {
         self.offsets[i + 1] - self.offsets[i]
@@ -230,26 +260,15 @@ impl Components {
 pub fn connected_components(graph: &CsrGraph) -> Components {
     let n = graph.len();
     let mut labels = vec![u32::MAX; n];
+    let mut visited = vec![false; n];
     let mut queue = Vec::new();
     let mut count = 0u32;
     for s in 0..n {
-        if labels[s] != u32::MAX {
+        if visited[s] {
             continue;
         }
         labels[s] = count;
-        queue.clear();
-        queue.push(s as u32);
-        let mut head = 0;
-        while head < queue.len() {
-            let v = queue[head] as usize;
-            head += 1;
-            for &w in graph.neighbours(v) {
-                if labels[w as usize] == u32::MAX {
-                    labels[w as usize] = count;
-                    queue.push(w);
-                }
-            }
-        }
+        graph.bfs_tree(s as u32, &mut visited, &mut queue, |_, w| labels[w as usize] = count);
         count += 1;
     }
     Components { labels, count: count as usize }
@@ -294,6 +313,20 @@ mod tests {
         assert_eq!(c.labels, vec![0, 1, 1, 2, 1, 2]);
         assert_eq!(c.count, 3);
         assert_eq!(c.sizes(), vec![1, 3, 2]);
+    }
+
+    #[test]
+    fn bfs_tree_visits_each_reached_vertex_once_in_bfs_order() {
+        // Path 0-1-2 with a chord 0-2, plus the separate edge 3-4.
+        let g = CsrGraph::from_edges(5, &[[0, 1], [1, 2], [0, 2], [3, 4]]).unwrap();
+        let (mut visited, mut queue, mut edges) = (vec![false; 5], Vec::new(), Vec::new());
+        g.bfs_tree(1, &mut visited, &mut queue, |p, c| edges.push((p, c)));
+        assert_eq!(edges, vec![(1, 0), (1, 2)]);
+        assert_eq!(visited, vec![true, true, true, false, false]);
+        g.bfs_tree(2, &mut visited, &mut queue, |p, c| edges.push((p, c)));
+        assert_eq!(edges.len(), 2, "an already visited root adds nothing");
+        g.bfs_tree(4, &mut visited, &mut queue, |p, c| edges.push((p, c)));
+        assert_eq!(edges[2..], [(4, 3)]);
     }
 
     #[test]
