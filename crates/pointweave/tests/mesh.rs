@@ -426,7 +426,7 @@ fn results_do_not_depend_on_the_thread_count() {
 
 /// `cargo test -p pointweave --release --test mesh -- --ignored million --nocapture`
 #[test]
-#[ignore = "timing; run in release"]
+#[ignore = "1M faces: run in release"]
 fn million_faces_timing() {
     let m = meshes::torus_mesh(1000, 500, 1.0, 0.3); // 1,000,000 triangles
     let t0 = std::time::Instant::now();
