@@ -7,7 +7,7 @@
 use rayon::prelude::*;
 
 use crate::progress::Progress;
-use crate::spatial::{morton, Neighbour, SpatialIndex};
+use crate::spatial::{morton, SpatialIndex};
 
 /// A length given either in the data's units or relative to the average point spacing.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -314,8 +314,11 @@ pub fn compute(
                 return Err(NeighbourhoodError::Cancelled);
             }
             let expected = if k == usize::MAX { 16 } else { k.min(64) };
-            let mut chunk =
-                Chunk { starts: Vec::with_capacity(ids.len() + 1), entries: Vec::with_capacity(ids.len() * expected) };
+            let mut chunk = Chunk {
+                starts: Vec::with_capacity(ids.len() + 1),
+                indices: Vec::with_capacity(ids.len() * expected),
+                distances: Vec::with_capacity(ids.len() * expected),
+            };
             chunk.starts.push(0);
             let mut nb = Vec::new();
             for &i in ids {
@@ -324,8 +327,9 @@ pub fn compute(
                 } else {
                     index.knn(points[i as usize], k, radius, Some(i), &mut nb);
                 }
-                chunk.entries.extend_from_slice(&nb);
-                chunk.starts.push(chunk.entries.len());
+                chunk.indices.extend(nb.iter().map(|e| e.index));
+                chunk.distances.extend(nb.iter().map(|e| e.distance_squared.sqrt()));
+                chunk.starts.push(chunk.indices.len());
             }
             progress.advance(ids.len() as u64);
             Ok(chunk)
@@ -336,12 +340,13 @@ pub fn compute(
     for (r, &i) in order.iter().enumerate() {
         rank[i as usize] = r as u32;
     }
-    let entries_of = |i: usize| {
+    // The neighbours of point `i` as (chunk, range within the chunk's columns).
+    let row_of = |i: usize| {
         let r = rank[i] as usize;
         let c = &chunks[r / CHUNK];
-        &c.entries[c.starts[r % CHUNK]..c.starts[r % CHUNK + 1]]
+        (c, c.starts[r % CHUNK]..c.starts[r % CHUNK + 1])
     };
-    let uniform = k != usize::MAX && chunks.iter().all(|c| c.entries.len() == k * (c.starts.len() - 1));
+    let uniform = k != usize::MAX && chunks.iter().all(|c| c.indices.len() == k * (c.starts.len() - 1));
     let offsets: Vec<usize> = if uniform {
         // The common case (kNN without a radius): every point has exactly k neighbours.
         (0..=n).map(|i| i * k).collect()
@@ -349,7 +354,7 @@ pub fn compute(
         let mut offsets = Vec::with_capacity(n + 1);
         offsets.push(0);
         for i in 0..n {
-            offsets.push(offsets[i] + entries_of(i).len());
+            offsets.push(offsets[i] + row_of(i).1.len());
         }
         offsets
     };
@@ -369,22 +374,24 @@ pub fn compute(
     blocks.into_par_iter().for_each(|(b, bi, bd)| {
         let mut at = 0;
         for i in b * CHUNK..((b + 1) * CHUNK).min(n) {
-            for e in entries_of(i) {
-                bi[at] = e.index;
-                bd[at] = e.distance_squared.sqrt();
-                at += 1;
-            }
+            let (c, range) = row_of(i);
+            let len = range.len();
+            bi[at..at + len].copy_from_slice(&c.indices[range.clone()]);
+            bd[at..at + len].copy_from_slice(&c.distances[range]);
+            at += len;
         }
     });
     progress.finish();
     Ok(Neighbourhoods { offsets, indices, distances })
 }
 
-/// The results of one chunk of queries (in Morton order): the neighbours of its `j`-th query
-/// are `entries[starts[j]..starts[j + 1]]`.
+/// The results of one chunk of queries (in Morton order), already in the output's columns: the
+/// neighbours of its `j`-th query are `indices[starts[j]..starts[j + 1]]`, at the distances
+/// `distances[starts[j]..starts[j + 1]]`.
 struct Chunk {
     starts: Vec<usize>,
-    entries: Vec<Neighbour>,
+    indices: Vec<u32>,
+    distances: Vec<f64>,
 }
 
 /// The average spacing: mean distance from each point to its nearest neighbour at a non-zero

@@ -193,8 +193,9 @@ impl SpatialIndex for KdTree {
             out.sort_unstable_by(Neighbour::cmp_key);
             out.truncate(k);
         } else if k <= SMALL_K {
-            let mut best = SortedBest { k, bound: max2, list: out };
+            let mut best = SortedBest::new(k, max2);
             self.knn_descend(0, query, &mut best, exclude);
+            best.finish(out);
         } else {
             let mut best = HeapBest { k, bound: max2, heap: BinaryHeap::with_capacity(k + 1) };
             self.knn_descend(0, query, &mut best, exclude);
@@ -238,42 +239,66 @@ trait Candidates {
     fn push(&mut self, d2: f64, index: u32);
 }
 
-/// The best `k` candidates as a sorted array (small `k`). `bound` is the squared distance a new
-/// candidate may not exceed: the limit while the list is not full, then the k-th distance.
-struct SortedBest<'a> {
+/// The best `k` candidates in a fixed array (small `k`). While fewer than `k` candidates have
+/// been seen they are appended unsorted (`bound` is the limit); the moment the list fills it is
+/// sorted once by `(distance_squared, index)` and `bound` becomes the k-th distance; from then on
+/// a better candidate is inserted in order and the worst dropped. The kept set is the same as
+/// one-by-one sorted insertion would keep: the `k` smallest keys in a strict total order.
+struct SortedBest {
     k: usize,
+    len: usize,
     bound: f64,
-    list: &'a mut Vec<Neighbour>,
+    list: [Neighbour; SMALL_K],
 }
 
-impl Candidates for SortedBest<'_> {
-    #[inline]
+impl SortedBest {
+    fn new(k: usize, bound: f64) -> Self {
+        debug_assert!((1..=SMALL_K).contains(&k));
+        Self { k, len: 0, bound, list: [Neighbour { index: 0, distance_squared: 0.0 }; SMALL_K] }
+    }
+
+    /// Writes the candidates, sorted, to `out` (after `out.clear()`).
+    fn finish(mut self, out: &mut Vec<Neighbour>) {
+        let list = &mut self.list[..self.len];
+        if self.len < self.k {
+            list.sort_unstable_by(Neighbour::cmp_key);
+        }
+        out.extend_from_slice(list);
+    }
+}
+
+impl Candidates for SortedBest {
+    #[inline(always)]
     fn bound(&self) -> f64 {
         self.bound
     }
 
-    #[inline]
+    #[inline(always)]
     fn push(&mut self, d2: f64, index: u32) {
-        let list = &mut *self.list;
-        let mut pos = list.len();
-        if pos == self.k {
-            let last = list[pos - 1];
-            if !precedes(d2, index, last.distance_squared, last.index) {
-                return;
+        let k = self.k;
+        if self.len < k {
+            self.list[self.len] = Neighbour { index, distance_squared: d2 };
+            self.len += 1;
+            if self.len == k {
+                let list = &mut self.list[..k];
+                list.sort_unstable_by(Neighbour::cmp_key);
+                self.bound = list[k - 1].distance_squared;
             }
-            pos -= 1;
-        } else {
-            list.push(Neighbour { index, distance_squared: d2 });
+            return;
+        }
+        let list = &mut self.list[..k];
+        let last = list[k - 1];
+        if !precedes(d2, index, last.distance_squared, last.index) {
+            return;
         }
         // Shift larger entries up one slot, then drop the candidate into the gap.
+        let mut pos = k - 1;
         while pos > 0 && precedes(d2, index, list[pos - 1].distance_squared, list[pos - 1].index) {
             list[pos] = list[pos - 1];
             pos -= 1;
         }
         list[pos] = Neighbour { index, distance_squared: d2 };
-        if list.len() == self.k {
-            self.bound = list[self.k - 1].distance_squared;
-        }
+        self.bound = list[k - 1].distance_squared;
     }
 }
 
