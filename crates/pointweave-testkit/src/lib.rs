@@ -46,6 +46,11 @@
 //! [`meshes::with_duplicate_face`], [`meshes::bowtie`] (two triangles sharing one vertex),
 //! [`meshes::three_faces_on_edge`].
 //!
+//! ## [`files`]
+//!
+//! [`files::write_bytes`] and [`files::assert_malformed`] (a one-line `Malformed` error naming the
+//! file, its location and message containing given fragments) for reader tests.
+//!
 //! ## [`oracles`]
 //!
 //! [`oracles::angle_between_deg`] (oriented, `[0, 180]`), [`oracles::unoriented_angle_deg`]
@@ -65,6 +70,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod files;
 pub mod meshes;
 pub mod oracles;
 mod rng;

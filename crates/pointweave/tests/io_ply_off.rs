@@ -4,10 +4,11 @@
 //! and the position), seeded random mutations (must never panic), and the real data sets
 //! (`#[ignore]`, directory from `POINTWEAVE_DATA`).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use pointweave::io::{self, off, ply, Dataset, IoError, WriteOptions};
 use pointweave::{Point3, PointCloud, Polyline, Vector3};
+use pointweave_testkit::files::{assert_malformed, write_bytes};
 use pointweave_testkit::Rng;
 
 const SEED_DATASET: u64 = 0x5eed_0001;
@@ -48,30 +49,6 @@ fn assert_same(a: &Dataset, b: &Dataset) {
     assert_eq!(a.cloud.colors, b.cloud.colors);
     assert_eq!(a.triangles, b.triangles);
     assert_eq!(a.edges, b.edges);
-}
-
-fn write_bytes(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
-    let path = dir.join(name);
-    std::fs::write(&path, bytes).unwrap();
-    path
-}
-
-/// Asserts a one-line `Malformed` error naming the file and whose location and message contain
-/// the given fragments.
-fn assert_malformed(result: Result<Dataset, IoError>, path: &Path, location: &str, message: &str) {
-    match result {
-        Err(e @ IoError::Malformed { .. }) => {
-            let text = e.to_string();
-            let IoError::Malformed { path: p, location: l, message: m } = e else { unreachable!() };
-            assert_eq!(p, path);
-            assert!(l.contains(location), "location {l:?} should contain {location:?} ({text})");
-            assert!(m.contains(message), "message {m:?} should contain {message:?} ({text})");
-            assert!(text.contains(&path.display().to_string()), "{text}");
-            assert!(!text.contains('\n'), "error must be one line: {text:?}");
-        }
-        Err(e) => panic!("expected Malformed, got {e}"),
-        Ok(d) => panic!("expected Malformed ({location}: {message}), got {} points", d.cloud.len()),
-    }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -5,11 +5,12 @@
 //! (must never panic), and the real CGAL STL files (`#[ignore]`, directory from
 //! `POINTWEAVE_DATA`).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use pointweave::io::{self, stl, Dataset, IoError, WriteOptions};
 use pointweave::mesh::topology_report;
 use pointweave::{Point3, PointCloud, Polyline, TriMesh, Vector3};
+use pointweave_testkit::files::{assert_malformed, write_bytes};
 use pointweave_testkit::meshes::{icosphere, torus_mesh};
 use pointweave_testkit::Rng;
 
@@ -28,30 +29,6 @@ fn to_dataset(mesh: &TriMesh) -> Dataset {
 
 fn to_mesh(d: &Dataset) -> TriMesh {
     TriMesh { vertices: d.cloud.positions.clone(), triangles: d.triangles.clone() }
-}
-
-fn write_bytes(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
-    let path = dir.join(name);
-    std::fs::write(&path, bytes).unwrap();
-    path
-}
-
-/// Asserts a one-line `Malformed` error naming the file, whose location and message contain the
-/// given fragments.
-fn assert_malformed(result: Result<Dataset, IoError>, path: &Path, location: &str, message: &str) {
-    match result {
-        Err(e @ IoError::Malformed { .. }) => {
-            let text = e.to_string();
-            let IoError::Malformed { path: p, location: l, message: m } = e else { unreachable!() };
-            assert_eq!(p, path);
-            assert!(l.contains(location), "location {l:?} should contain {location:?} ({text})");
-            assert!(m.contains(message), "message {m:?} should contain {message:?} ({text})");
-            assert!(text.contains(&path.display().to_string()), "{text}");
-            assert!(!text.contains('\n'), "error must be one line: {text:?}");
-        }
-        Err(e) => panic!("expected Malformed, got {e}"),
-        Ok(d) => panic!("expected Malformed ({location}: {message}), got {} triangles", d.triangles.len()),
-    }
 }
 
 /// A binary STL: `header` padded to 80 bytes, `count`, then one record per triangle (normal

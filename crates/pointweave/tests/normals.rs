@@ -4,7 +4,7 @@
 use pointweave::neighbourhood::{compute, Neighbourhood};
 use pointweave::normals::{
     estimate_normals, estimate_normals_with_index, orient_mst, orient_mst_with_primary, pca_normals,
-    pca_normals_scaled, NormalFlag, NormalParams, NormalsError, Orientation, OrientationOutcome, PcaScale,
+    pca_normals_scaled, Consistency, NormalFlag, NormalParams, NormalsError, Orientation, OrientationOutcome, PcaScale,
 };
 use pointweave::progress::NoProgress;
 use pointweave::spatial::{BruteForce, KdTree};
@@ -84,6 +84,56 @@ fn noisy_sphere_is_oriented_outward() {
     println!("noisy sphere (sigma 0.002): {f:?}");
     assert!(f.mean_unoriented_deg < 6.0, "{f:?}");
     assert_eq!(f.outward, 1.0, "{f:?}");
+}
+
+/// Noise of the order of the spacing (σ = spacing on a 50k-point torus, the regime of
+/// `torus_n1000000_s0.001` scaled down): almost no fit is flat, so the cloud counts as noisy;
+/// the adaptive scale keeps the whole neighbourhoods and orientation uses Hoppe's plain
+/// consistency (the mirrored one flips steep edges between parallel normals) with the flux vote
+/// deciding the side. Before these rules: 42° mean error and about half the normals inward on the
+/// 1M cloud.
+#[test]
+fn noise_of_the_order_of_the_spacing_is_handled_as_noise() {
+    let clean = shapes::torus(50_000, 1.0, 0.35, SEED_TORUS);
+    // Area 4π² R r ≈ 13.8, so the spacing is about sqrt(13.8 / 50000) ≈ 0.017.
+    let s = shapes::add_noise(&clean, 0.017, SEED_NOISE);
+    let r = run(&s.points, &NormalParams::default());
+    let f = figures(r.normals(), &s.normals);
+    let OrientationOutcome::Mst(rep) = &r.orientation else { panic!("not oriented") };
+    println!("torus 50k, sigma = spacing: {f:?}, {rep:?}");
+    assert_eq!(rep.consistency, Consistency::Plain);
+    assert_eq!(rep.flux_components, 1);
+    let full = run(&s.points, &NormalParams { scale: PcaScale::Full, ..Default::default() });
+    let g = figures(full.normals(), &s.normals);
+    assert!(f.mean_unoriented_deg <= g.mean_unoriented_deg + 1.0, "adaptive {f:?} vs full {g:?}");
+    assert!(f.outward >= 0.95, "{f:?}");
+    // The clean torus is clean: mirrored consistency.
+    let c = run(&clean.points, &NormalParams::default());
+    let OrientationOutcome::Mst(rep) = &c.orientation else { panic!("not oriented") };
+    assert_eq!(rep.consistency, Consistency::Mirrored);
+}
+
+/// The flux vote (step 6 of `orient_mst`) agrees with the root rule on a clean closed surface and
+/// stays out of flat patches, where the flux is zero.
+#[test]
+fn flux_vote_decides_the_side_of_a_closed_surface() {
+    let s = shapes::sphere(5_000, 1.0, SEED_SPHERE);
+    let index = KdTree::new(&s.points).unwrap();
+    let nb = compute(&index, Neighbourhood::Knn { k: 8 }, &NoProgress).unwrap();
+    // All normals inward, consistently: the root rule turns the root outward (+x), the
+    // propagation follows it, so everything ends outward; the flux agrees and reverses nothing.
+    let mut normals: Vec<Vector3> = s.normals.iter().map(|n| -*n).collect();
+    let rep = orient_mst(&s.points, &mut normals, &nb).unwrap();
+    assert_eq!((rep.flux_components, rep.reversed_components), (1, 0));
+    assert!(normals.iter().zip(&s.normals).all(|(a, b)| a.dot(*b) > 0.0));
+    assert_eq!(rep.flipped, s.points.len());
+    // A flat patch has no flux: the root rule stands.
+    let plane = shapes::plane_patch(2_000, SEED_SPHERE);
+    let index = KdTree::new(&plane.points).unwrap();
+    let nb = compute(&index, Neighbourhood::Knn { k: 8 }, &NoProgress).unwrap();
+    let mut normals = plane.normals.clone();
+    let rep = orient_mst(&plane.points, &mut normals, &nb).unwrap();
+    assert_eq!((rep.flux_components, rep.reversed_components), (0, 0));
 }
 
 /// A tilted plane patch: `plane_patch` rotated so that its normal is `(1, 2, 2)/3`.

@@ -56,10 +56,13 @@
 pub mod orient;
 pub mod pca;
 
-pub use orient::{orient_mst, orient_mst_with_primary, orient_towards_viewpoint, OrientationReport, ViewpointReport};
+pub use orient::{
+    orient_mst, orient_mst_with, orient_mst_with_primary, orient_towards_viewpoint, Consistency, OrientationReport,
+    ViewpointReport,
+};
 pub use pca::{
     pca_normals, pca_normals_scaled, pca_normals_with_progress, LocalFrame, NormalFlag, PcaNormals, PcaScale,
-    ADAPTIVE_SIZES, DEFAULT_MAX_SURFACE_VARIATION,
+    ADAPTIVE_SIZES, CLEAN_FLAT_FRACTION, DEFAULT_MAX_SURFACE_VARIATION,
 };
 
 use std::time::Instant;
@@ -310,6 +313,29 @@ fn check_input(points: &[Point3], params: &NormalParams) -> Result<(), NormalsEr
 const MIN_BALL_POINTS: usize = 3;
 
 /// The first `k` neighbours of every point (neighbourhoods are sorted by distance).
+/// The edge consistency [`estimate_normals`] orients with: [`Consistency::Mirrored`] on clean
+/// clouds (most fits flat: steep edges are curvature or thin parts, and the mirror handles both),
+/// [`Consistency::Plain`] on noisy ones (most fits not flat: noise of the order of the spacing,
+/// where steep edges between parallel normals are noise and the mirror would flip them).
+///
+/// Measured with the defaults: elephant.off (clean, sparse, thin parts) 99.85% outward with the
+/// mirror, 98.8% plain; the 1M-point torus with noise 0.1% of the diagonal
+/// (`torus_n1000000_s0.001`, almost no flat fit) 98.1% outward plain, 60% with the mirror. A
+/// per-edge choice (mirror only between two flat fits, or scaled by how much of the edge's
+/// steepness the normals' angle explains) was tried and was worse on elephant (98.8%).
+pub fn consistency_for(pca: &PcaNormals, scale: PcaScale) -> Consistency {
+    let max_sv = match scale {
+        PcaScale::Adaptive { max_surface_variation } => max_surface_variation,
+        PcaScale::Full => DEFAULT_MAX_SURFACE_VARIATION,
+    };
+    let flat = (0..pca.len()).filter(|&i| pca.flags[i] == NormalFlag::Ok && pca.surface_variation[i] <= max_sv).count();
+    if flat as f64 >= CLEAN_FLAT_FRACTION * pca.len() as f64 {
+        Consistency::Mirrored
+    } else {
+        Consistency::Plain
+    }
+}
+
 fn truncated(nb: &Neighbourhoods, k: usize) -> Neighbourhoods {
     let mut out = Neighbourhoods {
         offsets: Vec::with_capacity(nb.offsets.len()),
@@ -397,7 +423,9 @@ pub fn estimate_normals_with_index(
             }
             let t = Instant::now();
             progress.start("orient normals", 0);
-            let r = orient_mst_with_primary(points, &mut pca.normals, graph, primary_k.unwrap_or(DEFAULT_PRIMARY_K))?;
+            let rule = consistency_for(&pca, params.scale);
+            let primary_k = primary_k.unwrap_or(DEFAULT_PRIMARY_K);
+            let r = orient_mst_with(points, &mut pca.normals, graph, primary_k, rule)?;
             progress.finish();
             timings.orientation_seconds = t.elapsed().as_secs_f64();
             OrientationOutcome::Mst(r)

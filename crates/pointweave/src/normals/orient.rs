@@ -14,8 +14,13 @@
 //!    `n_i · n_j` goes to 0 or changes sign, and it is `+1` for consistently oriented normals
 //!    on the two sides of a thin sheet (`n_j = −n_i`, `e ∥ n_i`), where the plain dot product
 //!    propagates the wrong sign. For nearby points on a smooth surface (`n · e ≈ 0`) it is
-//!    Hoppe's `n_i · n_j`. Weight: `1 − |c|` plus the tangent-plane term
-//!    `TANGENT_WEIGHT · ((n_i · e)² + (n_j · e)²) / 2` (see [`TANGENT_WEIGHT`]).
+//!    Hoppe's `n_i · n_j`. This is [`Consistency::Mirrored`], the default; with
+//!    [`orient_mst_with`] Hoppe's plain `c = n_i · n_j` ([`Consistency::Plain`]) instead, which
+//!    [`crate::normals::estimate_normals`] picks on noisy clouds (see
+//!    [`crate::normals::consistency_for`]): noise of the order of the spacing makes steep edges
+//!    between parallel normals, which the mirror calls opposite. Weight: `1 − |c|` plus the
+//!    tangent-plane term `TANGENT_WEIGHT · ((n_i · e)² + (n_j · e)²) / 2` (see
+//!    [`TANGENT_WEIGHT`]).
 //! 3. The minimum spanning forest (Kruskal, deterministic `(weight, i, j)` ties,
 //!    [`crate::graph::minimum_spanning_forest`]).
 //! 4. Per tree (connected component): the root is the point of largest `x` (smallest index on
@@ -24,6 +29,13 @@
 //!    from the component's centroid instead.
 //! 5. Breadth-first propagation from the root without recursion: a child's normal is flipped
 //!    when its consistency `c` with its parent's (already oriented) normal is negative.
+//! 6. Side by flux: per component, `F = Σ n̂_i · (p_i − c)` over its points (`c` the centroid).
+//!    For the outward normals of a closed surface the flux integral is `3 V > 0` (divergence
+//!    theorem), whatever the genus, so a component with `F < 0` is reversed as a whole, when
+//!    `|F|` is at least [`FLUX_MARGIN`] of `Σ |n̂_i · (p_i − c)|`; flat open patches (flux ≈ 0)
+//!    keep the root rule's side. Why: one point decides in step 4, and on noisy data its normal
+//!    can be poor; the flux is a vote of all points. (1M-point torus with noise 0.1% of the
+//!    diagonal: the root rule alone left 97% of the normals consistently *inward*.)
 //!
 //! Measured choice (elephant.off vertices, 2775 points, k = 6): wrong orientations out of 2775
 //! were 279–303 for plain Hoppe, 5–6 with the tangent term, 2–5 with tangent term and mirrored
@@ -60,9 +72,26 @@ use crate::types::{Point3, Vector3};
 /// the test suite (see `tests/normals.rs`).
 pub const TANGENT_WEIGHT: f64 = 1.0;
 
+/// How [`orient_mst`] measures whether two normals agree across an edge (step 2 of the module
+/// docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Consistency {
+    /// `n_i · n_j − 2 (n_i · ê)(n_j · ê)`: `n_j` against `n_i` mirrored across the plane
+    /// orthogonal to the edge. Right across strongly curved parts and thin sheets, *if* the
+    /// normals are accurate and the points lie on the surface; on noise of the order of the
+    /// spacing (points displaced along the normal make steep edges between parallel normals) it
+    /// calls equal normals opposite. The default of [`orient_mst`].
+    #[default]
+    Mirrored,
+    /// Hoppe's `n_i · n_j`: robust to noise, wrong across thin parts and sharp bends.
+    Plain,
+}
+
 /// What [`orient_mst`] did.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct OrientationReport {
+    /// The consistency measure used.
+    pub consistency: Consistency,
     /// Number of connected components of the neighbourhood graph (trees of the forest).
     pub components: usize,
     /// Root point of each component, in component order (components numbered by their smallest
@@ -77,6 +106,11 @@ pub struct OrientationReport {
     /// Number of tree edges along which the propagation decided with consistency `|c| < 0.5`
     /// (an unreliable step, typically at sharp features or thin parts).
     pub weak_tree_edges: usize,
+    /// Number of components whose side was decided by the flux rule (step 6 of [`orient_mst`]):
+    /// closed or clearly curved ones. The others kept the root rule's side (step 4).
+    pub flux_components: usize,
+    /// Number of components the flux rule reversed after propagation from the root.
+    pub reversed_components: usize,
 }
 
 /// What [`orient_towards_viewpoint`] did.
@@ -102,22 +136,23 @@ fn check_lengths(points: &[Point3], normals: &[Vector3]) -> Result<(), NormalsEr
     Ok(())
 }
 
-/// The consistency of `n_i` and `n_j` across the edge `d = p_j − p_i`, in `[-1, 1]`:
-/// `n_j · R n_i = n_i · n_j − 2 (n_i · d̂)(n_j · d̂)`, where `R` reflects across the plane
-/// orthogonal to `d` (see [`orient_mst`] step 2). Symmetric in `i` and `j`.
+/// The consistency of `n_i` and `n_j` across the edge `d = p_j − p_i`, in `[-1, 1]` for unit
+/// normals: [`Consistency::Mirrored`] `n_i · n_j − 2 (n_i · d̂)(n_j · d̂)` (the dot product of `n_j`
+/// with `n_i` mirrored across the plane orthogonal to `d`), [`Consistency::Plain`] `n_i · n_j`.
+/// Symmetric in `i` and `j`, and odd in each normal's sign.
 #[inline]
-fn consistency(ni: Vector3, nj: Vector3, d: Vector3) -> f64 {
+fn consistency(ni: Vector3, nj: Vector3, d: Vector3, rule: Consistency) -> f64 {
     let len2 = d.length_squared();
-    if len2 > 0.0 {
-        ni.dot(nj) - 2.0 * ni.dot(d) * nj.dot(d) / len2
-    } else {
-        ni.dot(nj)
+    let dot = ni.dot(nj);
+    match rule {
+        Consistency::Mirrored if len2 > 0.0 => dot - 2.0 * ni.dot(d) * nj.dot(d) / len2,
+        _ => dot,
     }
 }
 
 /// Edge weight `1 − |consistency| + TANGENT_WEIGHT · ((n_i · d̂)² + (n_j · d̂)²) / 2`.
 #[inline]
-fn edge_weight(points: &[Point3], normals: &[Vector3], i: usize, j: usize) -> f64 {
+fn edge_weight(points: &[Point3], normals: &[Vector3], i: usize, j: usize, rule: Consistency) -> f64 {
     let (ni, nj) = (normals[i], normals[j]);
     let d = points[j] - points[i];
     let len2 = d.length_squared();
@@ -125,9 +160,16 @@ fn edge_weight(points: &[Point3], normals: &[Vector3], i: usize, j: usize) -> f6
         return (1.0 - ni.dot(nj).abs()).max(0.0);
     }
     let (a, b) = (ni.dot(d), nj.dot(d));
-    let consistency = ni.dot(nj) - 2.0 * a * b / len2;
+    let consistency = consistency(ni, nj, d, rule);
     (1.0 - consistency.abs() + TANGENT_WEIGHT * 0.5 * (a * a + b * b) / len2).max(0.0)
 }
+
+/// Step 6 of [`orient_mst`] decides a component's side only when its flux `Σ n̂_i · (p_i − c)`
+/// is at least this fraction of `Σ |n̂_i · (p_i − c)|`; below it (flat or nearly flat open
+/// patches, where the flux is about zero) the root rule stands. Closed surfaces are far above it
+/// (sphere 1, the torus of the tests ≈ 0.6; by the divergence theorem the flux of the outward
+/// normals is `3 V > 0`).
+pub const FLUX_MARGIN: f64 = 0.05;
 
 /// Chunk of points per parallel task when generating edges.
 const CHUNK: usize = 4096;
@@ -186,7 +228,22 @@ pub fn orient_mst_with_primary(
     graph: &Neighbourhoods,
     primary_k: usize,
 ) -> Result<OrientationReport, NormalsError> {
+    orient_mst_with(points, normals, graph, primary_k, Consistency::Mirrored)
+}
+
+/// [`orient_mst_with_primary`] with a choice of the edge consistency (see [`Consistency`]).
+///
+/// # Errors
+/// As [`orient_mst`].
+pub fn orient_mst_with(
+    points: &[Point3],
+    normals: &mut [Vector3],
+    graph: &Neighbourhoods,
+    primary_k: usize,
+    rule: Consistency,
+) -> Result<OrientationReport, NormalsError> {
     check_lengths(points, normals)?;
+
     let n = points.len();
     if graph.len() != n {
         return Err(NormalsError::NeighbourhoodMismatch { points: n, neighbourhoods: graph.len() });
@@ -222,7 +279,7 @@ pub fn orient_mst_with_primary(
                         rank < primary_k || theirs[..theirs.len().min(primary_k)].contains(&(i as u32))
                     };
                     let (a, b) = if i < ju { (i, ju) } else { (ju, i) };
-                    let mut weight = edge_weight(points, normals_ro, a, b);
+                    let mut weight = edge_weight(points, normals_ro, a, b, rule);
                     if !primary {
                         weight += SECONDARY_OFFSET;
                     }
@@ -258,7 +315,7 @@ pub fn orient_mst_with_primary(
         }
     }
 
-    let mut flipped = 0usize;
+    let mut changed = vec![false; n];
     let mut weak_tree_edges = 0usize;
     let mut visited = vec![false; n];
     let mut queue: Vec<u32> = Vec::new();
@@ -269,7 +326,7 @@ pub fn orient_mst_with_primary(
         let side = if nr.x.abs() >= 1e-6 * nr.length() { nr.x } else { nr.dot(points[root] - centroid) };
         if side < 0.0 {
             normals[root] = -nr;
-            flipped += 1;
+            changed[root] = true;
         }
         visited[root] = true;
         queue.clear();
@@ -285,20 +342,55 @@ pub fn orient_mst_with_primary(
                     continue;
                 }
                 visited[w] = true;
-                let d = consistency(nv, normals[w], points[w] - points[v]);
+                let d = consistency(nv, normals[w], points[w] - points[v], rule);
                 let scale = (nv.length() * normals[w].length()).max(f64::MIN_POSITIVE);
                 if d.abs() < 0.5 * scale {
                     weak_tree_edges += 1;
                 }
                 if d < 0.0 {
                     normals[w] = -normals[w];
-                    flipped += 1;
+                    changed[w] = true;
                 }
                 queue.push(w as u32);
             }
         }
     }
-    Ok(OrientationReport { components, roots, component_sizes: sizes, flipped, graph_edges, weak_tree_edges })
+
+    // Step 6: the flux sign per component.
+    let mut flux = vec![0.0f64; components];
+    let mut flux_abs = vec![0.0f64; components];
+    for (i, p) in points.iter().enumerate() {
+        let c = forest.labels[i] as usize;
+        let centroid = origin + sums[c] / sizes[c] as f64;
+        let nn = normals[i].normalize_or_zero();
+        let f = nn.dot(*p - centroid);
+        flux[c] += f;
+        flux_abs[c] += f.abs();
+    }
+    let decided = |c: usize| flux[c] != 0.0 && flux[c].abs() >= FLUX_MARGIN * flux_abs[c];
+    let reversed: Vec<bool> = (0..components).map(|c| decided(c) && flux[c] < 0.0).collect();
+    let flux_components = (0..components).filter(|&c| decided(c)).count();
+    let reversed_components = reversed.iter().filter(|&&r| r).count();
+    if reversed_components > 0 {
+        for (i, (normal, changed)) in normals.iter_mut().zip(&mut changed).enumerate() {
+            if reversed[forest.labels[i] as usize] {
+                *normal = -*normal;
+                *changed = !*changed;
+            }
+        }
+    }
+    let flipped = changed.iter().filter(|&&c| c).count();
+    Ok(OrientationReport {
+        consistency: rule,
+        components,
+        roots,
+        component_sizes: sizes,
+        flipped,
+        graph_edges,
+        weak_tree_edges,
+        flux_components,
+        reversed_components,
+    })
 }
 
 /// Flips every normal that points away from `viewpoint`, so that `n_i · (viewpoint − p_i) ≥ 0`

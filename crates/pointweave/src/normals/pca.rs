@@ -45,6 +45,14 @@ pub const ADAPTIVE_SIZES: [usize; 4] = [6, 8, 12, 16];
 /// [`crate::normals`]).
 pub const DEFAULT_MAX_SURFACE_VARIATION: f64 = 0.02;
 
+/// A cloud is *clean* when at least this fraction of its whole-neighbourhood PCA fits is flat
+/// (surface variation at most the [`PcaScale::Adaptive`] threshold, or
+/// [`DEFAULT_MAX_SURFACE_VARIATION`]), and *noisy* otherwise. Clean and mildly noisy surfaces are
+/// near 100% (sphere, torus, σ = 0.002 noisy sphere of the tests; elephant.off, bunny00), noise
+/// of the order of the spacing near 0% (the 1M-point torus with noise 0.1% of the diagonal).
+/// Used by [`PcaScale::Adaptive`] and [`crate::normals::consistency_for`].
+pub const CLEAN_FLAT_FRACTION: f64 = 0.05;
+
 /// Which part of each point's neighbourhood the plane is fitted to.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum PcaScale {
@@ -53,8 +61,9 @@ pub enum PcaScale {
     /// Scale selection by flatness: the whole neighbourhood if its fit has surface variation
     /// `λ0/(λ0+λ1+λ2) ≤ max_surface_variation`; otherwise the largest prefix of the
     /// (distance-sorted) neighbourhood among [`ADAPTIVE_SIZES`] (sizes below the neighbourhood's)
-    /// whose fit is that flat; if none is, the flattest of all these fits. Only fits flagged
-    /// [`NormalFlag::Ok`] compete (the whole neighbourhood's result is kept if none is Ok).
+    /// whose fit is that flat (and flagged [`NormalFlag::Ok`]); if none is: on a *clean* cloud
+    /// (at least [`CLEAN_FLAT_FRACTION`] of the whole-neighbourhood fits flat) the flattest of
+    /// these fits, on a *noisy* one the whole neighbourhood's fit.
     ///
     /// A neighbourhood that reaches across a thin part (both sides of an ear, a trunk, a leg) or
     /// a strongly curved region is far from flat, and a smaller one fits the near side only; on a
@@ -62,6 +71,12 @@ pub enum PcaScale {
     /// (the plain minimum-variation rule) was measured and rejected: on clean curved surfaces
     /// the smallest prefix is always the flattest (the curvature term of `λ0` grows faster than
     /// the spread) but its normal is noisier (sphere 0.37° → 0.57°, torus 0.89° → 1.13°).
+    /// Why the fallback depends on the cloud: on a clean sparse model with thin parts the
+    /// flattest prefix is the near side (elephant.off: mean error 9.5° with it, 12.2° with the
+    /// whole neighbourhood); on noise of the order of the spacing nothing is flat, the smallest
+    /// sample's variation is biased low and it would be picked nearly everywhere (1M-point torus
+    /// with noise 0.1% of the diagonal: 42.5° against 26.1°; Open3D's and PCL's plain PCA give
+    /// 27.0°).
     Adaptive {
         /// Largest acceptable surface variation, in `[0, 1/3]`. Default
         /// [`DEFAULT_MAX_SURFACE_VARIATION`].
@@ -222,17 +237,19 @@ fn point_pca(points: &[Point3], i: usize, neighbours: &[u32]) -> PointPca {
     r
 }
 
-/// [`PcaScale::Adaptive`] for one point (see there).
-fn point_pca_adaptive(points: &[Point3], i: usize, neighbours: &[u32], max_sv: f64) -> PointPca {
-    let full = point_pca(points, i, neighbours);
-    let mut best_sv = f64::INFINITY;
+/// [`PcaScale::Adaptive`] for one point (see there) whose whole-neighbourhood fit `full` is not
+/// flat enough: the largest flat prefix, else (`flattest_fallback`) the flattest Ok fit or
+/// (otherwise) `full`.
+fn point_pca_adaptive(
+    points: &[Point3],
+    i: usize,
+    neighbours: &[u32],
+    max_sv: f64,
+    full: PointPca,
+    flattest_fallback: bool,
+) -> PointPca {
     let mut best = full;
-    if full.flag == NormalFlag::Ok {
-        best_sv = full.surface_variation();
-        if best_sv <= max_sv {
-            return full;
-        }
-    }
+    let mut best_sv = if full.flag == NormalFlag::Ok { full.surface_variation() } else { f64::INFINITY };
     for &k in ADAPTIVE_SIZES.iter().rev() {
         if k >= neighbours.len() {
             continue;
@@ -250,7 +267,16 @@ fn point_pca_adaptive(points: &[Point3], i: usize, neighbours: &[u32], max_sv: f
             best_sv = sv;
         }
     }
-    best
+    if flattest_fallback {
+        best
+    } else {
+        full
+    }
+}
+
+/// Whether a fit is flat enough for [`PcaScale::Adaptive`] to keep it.
+fn is_flat(p: &PointPca, max_sv: f64) -> bool {
+    p.flag == NormalFlag::Ok && p.surface_variation() <= max_sv
 }
 
 fn point_pca_raw(points: &[Point3], i: usize, neighbours: &[u32]) -> PointPca {
@@ -374,16 +400,39 @@ pub fn pca_normals_scaled(
                 return Err(NormalsError::Cancelled);
             }
             let range = c * CHUNK..((c + 1) * CHUNK).min(n);
-            let out: Vec<PointPca> = match scale {
-                PcaScale::Full => range.map(|i| point_pca(points, i, neighbourhoods.of(i))).collect(),
-                PcaScale::Adaptive { max_surface_variation: t } => {
-                    range.map(|i| point_pca_adaptive(points, i, neighbourhoods.of(i), t)).collect()
-                }
-            };
-            progress.advance(out.len() as u64);
+            let out: Vec<PointPca> = range.map(|i| point_pca(points, i, neighbourhoods.of(i))).collect();
+            if matches!(scale, PcaScale::Full) {
+                progress.advance(out.len() as u64);
+            }
             Ok(out)
         })
         .collect();
+    let mut chunks = chunks.into_iter().collect::<Result<Vec<_>, _>>()?;
+    if let PcaScale::Adaptive { max_surface_variation: t } = scale {
+        // Second pass over the fits that are not flat. On a clean cloud (most fits flat) they
+        // take the flattest prefix when none is flat enough; on a noisy one the whole
+        // neighbourhood (see `PcaScale::Adaptive`).
+        let flat: usize = chunks.iter().map(|c| c.iter().filter(|p| is_flat(p, t)).count()).sum();
+        let clean = flat as f64 >= CLEAN_FLAT_FRACTION * n as f64;
+        let done: Vec<Result<(), NormalsError>> = chunks
+            .par_iter_mut()
+            .enumerate()
+            .map(|(c, chunk)| {
+                if progress.is_cancelled() {
+                    return Err(NormalsError::Cancelled);
+                }
+                for (j, p) in chunk.iter_mut().enumerate() {
+                    if !is_flat(p, t) {
+                        let i = c * CHUNK + j;
+                        *p = point_pca_adaptive(points, i, neighbourhoods.of(i), t, *p, clean);
+                    }
+                }
+                progress.advance(chunk.len() as u64);
+                Ok(())
+            })
+            .collect();
+        done.into_iter().collect::<Result<Vec<()>, _>>()?;
+    }
     let mut result = PcaNormals {
         normals: Vec::with_capacity(n),
         frames: Vec::with_capacity(n),
@@ -394,7 +443,7 @@ pub fn pca_normals_scaled(
         neighbours_used: Vec::with_capacity(n),
     };
     for chunk in chunks {
-        for p in chunk? {
+        for p in chunk {
             let [l0, l1, l2] = p.eigenvalues;
             let sum = l0 + l1 + l2;
             result.normals.push(p.normal);
