@@ -76,7 +76,12 @@ pub enum PcaScale {
     /// whole neighbourhood); on noise of the order of the spacing nothing is flat, the smallest
     /// sample's variation is biased low and it would be picked nearly everywhere (1M-point torus
     /// with noise 0.1% of the diagonal: 42.5° against 26.1°; Open3D's and PCL's plain PCA give
-    /// 27.0°).
+    /// 27.0°). A flat prefix is still taken on a noisy cloud: there it is mostly chance (26.1°
+    /// against 25.2° with [`PcaScale::Full`] on that torus), but on a cloud where *every*
+    /// neighbourhood reaches across a thin part (a sheet thinner than the neighbourhood, scanned
+    /// from both sides: no whole-neighbourhood fit is flat, so the cloud counts as noisy) it is
+    /// the only right fit. Cost: up to [`ADAPTIVE_SIZES`]`.len() − 1` more fits per non-flat
+    /// point (1M-point noisy torus: PCA 0.49 s → 0.97 s on 2 threads).
     Adaptive {
         /// Largest acceptable surface variation, in `[0, 1/3]`. Default
         /// [`DEFAULT_MAX_SURFACE_VARIATION`].
