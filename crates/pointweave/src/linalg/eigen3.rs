@@ -96,8 +96,9 @@ impl Sym {
 /// ```
 pub fn symmetric_eigen3(m: [[f64; 3]; 3]) -> SymmetricEigen3 {
     let a = Sym::from_upper(&m);
+    // `f64::max` ignores NaN, so a NaN entry is checked for explicitly.
     let scale = a.0.iter().fold(0.0f64, |s, x| s.max(x.abs()));
-    if !scale.is_finite() {
+    if !scale.is_finite() || a.0.iter().any(|x| x.is_nan()) {
         return SymmetricEigen3::non_finite();
     }
     if scale == 0.0 {
@@ -166,6 +167,48 @@ pub fn symmetric_eigen3(m: [[f64; 3]; 3]) -> SymmetricEigen3 {
         ((u * cs - w * sn).normalize(), (u * sn + w * cs).normalize())
     };
     finish(&b, scale, [v, e1, e2])
+}
+
+/// The eigenvalues of the symmetric matrix `m`, ascending, from step 1 of the module docs alone
+/// (no eigenvectors, no Rayleigh quotients): about a third of the cost of [`symmetric_eigen3`].
+///
+/// Accuracy: `O(ε ‖A‖)` where the eigenvalues are well separated; near a repeated eigenvalue the
+/// `acos` loses up to half the digits (errors up to about `1e-8 ‖A‖`). Meant for screening (is a
+/// fit flat enough?), not for results: [`symmetric_eigen3`] gives the accurate values. Reads the
+/// upper triangle only; a non-finite entry gives NaN.
+///
+/// # Example
+/// ```
+/// use pointweave::linalg::symmetric_eigenvalues3;
+/// let v = symmetric_eigenvalues3([[2.0, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 1.0]]);
+/// assert!((v[0] - 1.0).abs() < 1e-12 && (v[1] - 2.0).abs() < 1e-12 && (v[2] - 3.0).abs() < 1e-12);
+/// ```
+pub fn symmetric_eigenvalues3(m: [[f64; 3]; 3]) -> [f64; 3] {
+    let a = Sym::from_upper(&m);
+    let scale = a.0.iter().fold(0.0f64, |s, x| s.max(x.abs()));
+    if !scale.is_finite() || a.0.iter().any(|x| x.is_nan()) {
+        return [f64::NAN; 3];
+    }
+    if scale == 0.0 {
+        return [0.0; 3];
+    }
+    let inv = 1.0 / scale;
+    let [b00, b01, b02, b11, b12, b22] = a.0.map(|x| x * inv);
+    let q = (b00 + b11 + b22) / 3.0;
+    let (c00, c11, c22) = (b00 - q, b11 - q, b22 - q);
+    let p2 = c00 * c00 + c11 * c11 + c22 * c22 + 2.0 * (b01 * b01 + b02 * b02 + b12 * b12);
+    if p2 <= 1e-30 {
+        return [q * scale; 3];
+    }
+    let p = (p2 / 6.0).sqrt();
+    let ip = 1.0 / p;
+    let (d00, d01, d02, d11, d12, d22) = (c00 * ip, b01 * ip, b02 * ip, c11 * ip, b12 * ip, c22 * ip);
+    let det = d00 * (d11 * d22 - d12 * d12) - d01 * (d01 * d22 - d12 * d02) + d02 * (d01 * d12 - d11 * d02);
+    let phi = (det * 0.5).clamp(-1.0, 1.0).acos() / 3.0;
+    let mu_max = 2.0 * p * phi.cos();
+    let mu_min = 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
+    let mu_mid = -(mu_max + mu_min);
+    [(q + mu_min) * scale, (q + mu_mid) * scale, (q + mu_max) * scale]
 }
 
 /// Sorts three orthonormal vectors by their Rayleigh quotients in `b`, fixes signs and
@@ -254,6 +297,31 @@ pub fn symmetric_eigen3_jacobi(m: [[f64; 3]; 3]) -> SymmetricEigen3 {
 #[allow(clippy::needless_range_loop)] // matrix index loops read best as indices
 mod tests {
     use super::*;
+
+    #[test]
+    fn eigenvalues_only_match_the_full_decomposition() {
+        let mut rng = Rng::new(11);
+        for case in 0..2000 {
+            let d = match case % 4 {
+                0 => [signed(&mut rng), signed(&mut rng), signed(&mut rng)],
+                1 => [0.0, rng.uniform(), rng.uniform()],
+                2 => [1e-3 * rng.uniform(), 1.0, 1.0 + 1e-3 * rng.uniform()],
+                _ => [1e-6, 0.5 * rng.uniform(), 1.0],
+            };
+            let scale = [1e-9, 1.0, 1e9][case % 3];
+            let m = from_spectrum(&mut rng, d.map(|x| x * scale));
+            let full = symmetric_eigen3(m).values;
+            let quick = symmetric_eigenvalues3(m);
+            let tol = 1e-7 * norm(&m).max(f64::MIN_POSITIVE);
+            for k in 0..3 {
+                assert!((full[k] - quick[k]).abs() <= tol, "case {case}: {full:?} vs {quick:?}");
+            }
+            assert!(quick[0] <= quick[1] && quick[1] <= quick[2], "case {case}: {quick:?}");
+        }
+        assert_eq!(symmetric_eigenvalues3([[0.0; 3]; 3]), [0.0; 3]);
+        assert!(symmetric_eigenvalues3([[f64::NAN, 0.0, 0.0], [0.0; 3], [0.0; 3]])[0].is_nan());
+        assert_eq!(symmetric_eigenvalues3([[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 2.0]]), [2.0; 3]);
+    }
 
     use pointweave_testkit::Rng;
 
@@ -346,6 +414,8 @@ mod tests {
         let e = symmetric_eigen3([[5.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 2.0]]);
         assert_eq!(e.values, [-1.0, 2.0, 5.0]);
         assert_eq!(e.vectors, [Vector3::Y, Vector3::Z, Vector3::X]);
+        let lone = symmetric_eigen3([[f64::NAN, 0.0, 0.0], [0.0; 3], [0.0; 3]]);
+        assert!(lone.values.iter().all(|v| v.is_nan()), "{lone:?}");
         let e = symmetric_eigen3([[f64::NAN, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
         assert!(e.values.iter().all(|v| v.is_nan()));
         let e = symmetric_eigen3([[f64::INFINITY, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);

@@ -6,4 +6,4 @@
 
 pub mod eigen3;
 
-pub use eigen3::{symmetric_eigen3, symmetric_eigen3_jacobi, SymmetricEigen3};
+pub use eigen3::{symmetric_eigen3, symmetric_eigen3_jacobi, symmetric_eigenvalues3, SymmetricEigen3};

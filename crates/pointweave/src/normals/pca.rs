@@ -17,7 +17,7 @@
 use rayon::prelude::*;
 
 use super::NormalsError;
-use crate::linalg::symmetric_eigen3;
+use crate::linalg::{symmetric_eigen3, symmetric_eigenvalues3};
 use crate::neighbourhood::Neighbourhoods;
 use crate::progress::Progress;
 use crate::types::{Point3, Vector3};
@@ -253,30 +253,87 @@ fn point_pca_adaptive(
     full: PointPca,
     flattest_fallback: bool,
 ) -> PointPca {
-    let mut best = full;
-    let mut best_sv = if full.flag == NormalFlag::Ok { full.surface_variation() } else { f64::INFINITY };
-    for &k in ADAPTIVE_SIZES.iter().rev() {
-        if k >= neighbours.len() {
-            continue;
-        }
-        let r = point_pca(points, i, &neighbours[..k]);
-        if r.flag != NormalFlag::Ok {
-            continue;
-        }
-        let sv = r.surface_variation();
-        if sv <= max_sv {
-            return r;
-        }
-        if sv < best_sv {
-            best = r;
-            best_sv = sv;
-        }
-    }
     if flattest_fallback {
-        best
-    } else {
-        full
+        // Every prefix's exact fit competes (clean clouds: few points get here).
+        let mut best = full;
+        let mut best_sv = if full.flag == NormalFlag::Ok { full.surface_variation() } else { f64::INFINITY };
+        for &k in ADAPTIVE_SIZES.iter().rev() {
+            if k >= neighbours.len() {
+                continue;
+            }
+            let r = point_pca(points, i, &neighbours[..k]);
+            if r.flag != NormalFlag::Ok {
+                continue;
+            }
+            let sv = r.surface_variation();
+            if sv <= max_sv {
+                return r;
+            }
+            if sv < best_sv {
+                best = r;
+                best_sv = sv;
+            }
+        }
+        return best;
     }
+    // Only a flat prefix can replace `full`: screen the prefixes by their surface variation
+    // from one pass of running moments and closed-form eigenvalues (error far below
+    // `SCREEN_SLACK`), and fit exactly only those that pass. The decision is the one exact fits
+    // of every prefix would give.
+    let sizes = prefix_screen(points, i, neighbours);
+    for (k, sv) in sizes.into_iter().flatten() {
+        if sv <= max_sv + SCREEN_SLACK {
+            let r = point_pca(points, i, &neighbours[..k]);
+            if is_flat(&r, max_sv) {
+                return r;
+            }
+        }
+    }
+    full
+}
+
+/// Slack of the screening in [`point_pca_adaptive`]: the estimated surface variation of a prefix
+/// may exceed the threshold by this much and the prefix is still fitted exactly. The estimate's
+/// error is about `1e-8` at worst (see [`crate::linalg::symmetric_eigenvalues3`]).
+const SCREEN_SLACK: f64 = 1e-6;
+
+/// For each size of [`ADAPTIVE_SIZES`] below `neighbours.len()`, largest first, the size and an
+/// estimate of the surface variation of the fit to the centre and that prefix: running sums of
+/// `q = p_j − p_i` and `q qᵀ` in one pass, covariance `S₂/m − q̄ q̄ᵀ`, eigenvalues in closed form.
+fn prefix_screen(points: &[Point3], i: usize, neighbours: &[u32]) -> [Option<(usize, f64)>; ADAPTIVE_SIZES.len()] {
+    let mut out = [None; ADAPTIVE_SIZES.len()];
+    let centre = points[i];
+    let largest = ADAPTIVE_SIZES.iter().rev().copied().find(|&k| k < neighbours.len());
+    let Some(largest) = largest else { return out };
+    let (mut s1, mut s2) = (Vector3::ZERO, [0.0f64; 6]);
+    let mut slot = 0;
+    for (count, &j) in neighbours[..largest].iter().enumerate() {
+        let q = points[j as usize] - centre;
+        s1 += q;
+        s2[0] += q.x * q.x;
+        s2[1] += q.x * q.y;
+        s2[2] += q.x * q.z;
+        s2[3] += q.y * q.y;
+        s2[4] += q.y * q.z;
+        s2[5] += q.z * q.z;
+        let k = count + 1;
+        if ADAPTIVE_SIZES.contains(&k) {
+            let inv = 1.0 / (k + 1) as f64;
+            let m = s1 * inv;
+            let c = [
+                [s2[0] * inv - m.x * m.x, s2[1] * inv - m.x * m.y, s2[2] * inv - m.x * m.z],
+                [0.0, s2[3] * inv - m.y * m.y, s2[4] * inv - m.y * m.z],
+                [0.0, 0.0, s2[5] * inv - m.z * m.z],
+            ];
+            let v = symmetric_eigenvalues3(c).map(|x| x.max(0.0));
+            let sum = v[0] + v[1] + v[2];
+            let sv = if sum > 0.0 { v[0] / sum } else { 0.0 };
+            out[slot] = Some((k, sv));
+            slot += 1;
+        }
+    }
+    out[..slot].reverse();
+    out
 }
 
 /// Whether a fit is flat enough for [`PcaScale::Adaptive`] to keep it.
