@@ -7,10 +7,12 @@
 //! sort and a deterministic `(weight, i, j)` tie-break. Normal orientation
 //! ([`crate::normals::orient_mst`]) is the first user.
 
+pub mod blocks;
 pub mod csr;
 pub mod mst;
 pub mod union_find;
 
+pub use blocks::{biconnected_components, Blocks};
 pub use csr::{connected_components, Components, CsrGraph};
 pub use mst::{minimum_spanning_forest, SpanningForest, WeightedEdge};
 pub use union_find::UnionFind;
