@@ -1,19 +1,29 @@
-//! Graphs on point indices (thesis §2.1, §2.4.2): undirected CSR graphs, connected components,
-//! union–find and minimum spanning forests.
+//! Graphs on point indices (thesis §2.1, §2.4.2, §5): undirected CSR graphs, connected and
+//! biconnected components, union–find, minimum spanning forests, the Euclidean minimum spanning
+//! tree and Gabriel subgraphs.
 //!
 //! These are general building blocks: [`CsrGraph`] stores any undirected simple graph (the
 //! undirected kNN graph via [`CsrGraph::from_neighbourhoods`], a spanning tree via
-//! [`CsrGraph::from_edges`]); [`minimum_spanning_forest`] is Kruskal's algorithm with a parallel
-//! sort and a deterministic `(weight, i, j)` tie-break. Normal orientation
-//! ([`crate::normals::orient_mst`]) is the first user.
+//! [`CsrGraph::from_edges`]); the directed, weighted kNN graph `G_k(P)` is
+//! [`crate::neighbourhood::Neighbourhoods`] itself (CSR rows of neighbour indices and distances).
+//! [`minimum_spanning_forest`] is Kruskal's algorithm with a parallel sort and a deterministic
+//! `(weight, i, j)` tie-break; [`euclidean_mst`] builds the EMST from a kNN candidate graph and
+//! links what it leaves apart exactly; [`gabriel_subgraph`] filters any geometric graph by empty
+//! diametral balls; [`biconnected_components`] gives blocks and cut vertices without recursion.
+//! Normal orientation ([`crate::normals::orient_mst`]) was the first user; boundary loops
+//! (thesis chapter 5) use all of them.
 
 pub mod blocks;
 pub mod csr;
+pub mod emst;
+pub mod gabriel;
 pub mod mst;
 pub mod union_find;
 
 pub use blocks::{biconnected_components, Blocks};
 pub use csr::{connected_components, Components, CsrGraph};
+pub use emst::{euclidean_mst, Emst};
+pub use gabriel::gabriel_subgraph;
 pub use mst::{minimum_spanning_forest, SpanningForest, WeightedEdge};
 pub use union_find::UnionFind;
 

@@ -1,0 +1,98 @@
+//! The Gabriel subgraph of a geometric graph (thesis §2.4.2, §5.3): an edge `{a, b}` is kept iff
+//! no blocker point lies strictly inside the ball with diameter `ab`.
+//!
+//! The blocker set is any indexed point set: the cloud itself (the usual Gabriel graph
+//! restricted to the given edges), or a subset such as the boundary points of §5.3. "Strictly
+//! inside" is the predicate `(c − a) · (c − b) < 0` (Thales: `c` sees `ab` at an obtuse angle),
+//! evaluated on the candidates of a ball query around the midpoint; points on the sphere (the
+//! endpoints themselves, their exact duplicates, cocircular points) do not block. Edges are
+//! tested in parallel and returned in input order, so the result does not depend on the thread
+//! count. Cost: one ball query per edge.
+
+use rayon::prelude::*;
+
+use crate::spatial::SpatialIndex;
+use crate::types::Point3;
+
+/// The edges of `edges` (pairs of indices into `points`) whose diametral ball contains no point
+/// of `blockers` strictly inside, in input order.
+///
+/// # Panics
+/// If an edge names a point outside `points` (callers pass edges of a graph on `points`).
+///
+/// # Example
+/// ```
+/// use pointweave::graph::gabriel_subgraph;
+/// use pointweave::spatial::BruteForce;
+/// use pointweave::Point3;
+/// // The long side of an obtuse triangle is blocked by the third vertex.
+/// let p = [Point3::new(0.0, 0.0, 0.0), Point3::new(2.0, 0.0, 0.0), Point3::new(1.0, 0.2, 0.0)];
+/// let kept = gabriel_subgraph(&p, &[[0, 1], [0, 2], [1, 2]], &BruteForce::new(&p).unwrap());
+/// assert_eq!(kept, vec![[0, 2], [1, 2]]);
+/// ```
+pub fn gabriel_subgraph(points: &[Point3], edges: &[[u32; 2]], blockers: &dyn SpatialIndex) -> Vec<[u32; 2]> {
+    let blocker_points = blockers.points();
+    let keep: Vec<bool> = edges
+        .par_iter()
+        .map_init(Vec::new, |out, &[i, j]| {
+            let (a, b) = (points[i as usize], points[j as usize]);
+            let centre = (a + b) * 0.5;
+            // A little beyond the radius so rounding cannot hide a blocker; the predicate decides.
+            let radius = a.distance(b) * 0.5 * (1.0 + 1e-9);
+            blockers.ball(centre, radius, None, out);
+            !out.iter().any(|nb| {
+                let c = blocker_points[nb.index as usize];
+                (c - a).dot(c - b) < 0.0
+            })
+        })
+        .collect();
+    edges.iter().zip(keep).filter(|(_, k)| *k).map(|(e, _)| *e).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spatial::{BruteForce, KdTree};
+    use pointweave_testkit::shapes;
+
+    #[test]
+    fn matches_brute_force_with_the_cloud_and_a_subset_as_blockers() {
+        for seed in 0..6u64 {
+            let points =
+                if seed % 2 == 0 { shapes::uniform_cube(300, seed) } else { shapes::sphere(300, 1.0, seed).points };
+            let edges: Vec<[u32; 2]> = (0..300u32)
+                .flat_map(|i| (i + 1..300).filter(move |j| (i * 31 + j * 17) % 11 == 0).map(move |j| [i, j]))
+                .collect();
+            let brute = |blockers: &[Point3]| -> Vec<[u32; 2]> {
+                edges
+                    .iter()
+                    .filter(|&&[i, j]| {
+                        let (a, b) = (points[i as usize], points[j as usize]);
+                        !blockers.iter().any(|&c| (c - a).dot(c - b) < 0.0)
+                    })
+                    .copied()
+                    .collect()
+            };
+            let all = KdTree::new(&points).unwrap();
+            assert_eq!(gabriel_subgraph(&points, &edges, &all), brute(&points), "seed {seed}");
+            let subset: Vec<Point3> = points.iter().step_by(3).copied().collect();
+            let some = BruteForce::new(&subset).unwrap();
+            assert_eq!(gabriel_subgraph(&points, &edges, &some), brute(&subset), "seed {seed}");
+        }
+    }
+
+    #[test]
+    fn points_on_the_sphere_and_duplicates_do_not_block() {
+        // A square: the diagonal's ball has the other two corners on its sphere.
+        let p = [
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(1.0, 0.0, 0.0),
+            Point3::new(1.0, 1.0, 0.0),
+            Point3::new(0.0, 1.0, 0.0),
+            Point3::new(0.0, 0.0, 0.0),
+        ];
+        let index = KdTree::new(&p).unwrap();
+        assert_eq!(gabriel_subgraph(&p, &[[0, 2], [0, 1], [4, 1]], &index), vec![[0, 2], [0, 1], [4, 1]]);
+        assert!(gabriel_subgraph(&p, &[], &index).is_empty());
+    }
+}
