@@ -18,6 +18,7 @@ pub mod csr;
 pub mod emst;
 pub mod gabriel;
 pub mod mst;
+pub mod outerplanar;
 pub mod union_find;
 
 pub use blocks::{biconnected_components, Blocks};
@@ -25,6 +26,9 @@ pub use csr::{connected_components, Components, CsrGraph};
 pub use emst::{euclidean_mst, Emst};
 pub use gabriel::gabriel_subgraph;
 pub use mst::{minimum_spanning_forest, SpanningForest, WeightedEdge};
+pub use outerplanar::{
+    barycentric_map, hamiltonian_cycle, test_outerplanar, OuterplanarError, OuterplanarTest, Weights,
+};
 pub use union_find::UnionFind;
 
 /// Why a graph could not be built.
