@@ -8,7 +8,8 @@
 //! [`crate::neighbourhood::Neighbourhoods`] itself (CSR rows of neighbour indices and distances).
 //! [`minimum_spanning_forest`] is Kruskal's algorithm with a parallel sort and a deterministic
 //! `(weight, i, j)` tie-break; [`euclidean_mst`] builds the EMST from a kNN candidate graph and
-//! links what it leaves apart exactly; [`gabriel_subgraph`] filters any geometric graph by empty
+//! links what it leaves apart exactly; [`minimum_spanning_graph`] is the MSG of §2.4.2 (Kruskal
+//! plus cycle-closing edges of long cycles); [`gabriel_subgraph`] filters any geometric graph by empty
 //! diametral balls; [`biconnected_components`] gives blocks and cut vertices without recursion.
 //! Normal orientation ([`crate::normals::orient_mst`]) was the first user; boundary loops
 //! (thesis chapter 5) use all of them.
@@ -17,6 +18,7 @@ pub mod blocks;
 pub mod csr;
 pub mod emst;
 pub mod gabriel;
+pub mod msg;
 pub mod mst;
 pub mod outerplanar;
 pub mod union_find;
@@ -25,6 +27,7 @@ pub use blocks::{biconnected_components, Blocks};
 pub use csr::{connected_components, Components, CsrGraph};
 pub use emst::{euclidean_mst, Emst};
 pub use gabriel::gabriel_subgraph;
+pub use msg::minimum_spanning_graph;
 pub use mst::{minimum_spanning_forest, SpanningForest, WeightedEdge};
 pub use outerplanar::{
     barycentric_map, hamiltonian_cycle, test_outerplanar, OuterplanarError, OuterplanarTest, Weights,
