@@ -30,6 +30,8 @@ enum Command {
     Normals(cmd::normals::NormalsArgs),
     /// Reports the topology of a triangle mesh (manifoldness, boundary loops, genus, ...).
     Check(cmd::check::CheckArgs),
+    /// Builds a graph on the points (kNN, Euclidean MST, minimum spanning graph, Gabriel) and writes its edges.
+    Graph(cmd::graph::GraphArgs),
 }
 
 fn main() -> ExitCode {
@@ -69,6 +71,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Convert(a) => cmd::convert::run(a),
         Command::Normals(a) => cmd::normals::run(a),
         Command::Check(a) => cmd::check::run(a),
+        Command::Graph(a) => cmd::graph::run(a),
     }
 }
 

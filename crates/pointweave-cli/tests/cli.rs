@@ -234,3 +234,42 @@ fn convert_round_trips_through_every_format() {
         }
     }
 }
+
+#[test]
+fn graph_kinds_write_edges_and_report_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = repo_file("testdata/bunny.xyz");
+    let input = input.to_str().unwrap();
+    let mut edges_of = std::collections::BTreeMap::new();
+    for kind in ["knn", "mst", "msg", "gabriel"] {
+        let out = dir.path().join(format!("{kind}.ply"));
+        let o = run(&["graph", input, "-o", out.to_str().unwrap(), "--kind", kind, "--json", "--quiet"]);
+        assert!(o.status.success(), "{kind}: {}", stderr(&o));
+        let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let edges = r["edges"].as_u64().unwrap() as usize;
+        assert_eq!(r["kind"], kind);
+        assert_eq!(r["components"], 1, "{kind}");
+        let back = pointweave::io::read(&out).unwrap();
+        assert_eq!(back.edges.len(), edges, "{kind}");
+        assert_eq!(back.cloud.len(), 1839);
+        edges_of.insert(kind, edges);
+    }
+    // A tree, a tree plus long cycles, a subgraph of the kNN graph.
+    assert_eq!(edges_of["mst"], 1838);
+    assert!(edges_of["msg"] > edges_of["mst"]);
+    assert!(edges_of["gabriel"] < edges_of["knn"]);
+    // OBJ output and determinism across thread counts.
+    let a = dir.path().join("a.obj");
+    let b = dir.path().join("b.obj");
+    for (path, j) in [(&a, "1"), (&b, "2")] {
+        let o = run(&["graph", input, "-o", path.to_str().unwrap(), "--kind", "msg", "-j", j, "--quiet"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    // Usage errors.
+    let out = dir.path().join("x.ply");
+    let out = out.to_str().unwrap();
+    assert_eq!(run(&["graph", input, "-o", out, "--kind", "knn", "--min-cycle", "5"]).status.code(), Some(2));
+    assert_eq!(run(&["graph", input, "-o", out, "--kind", "msg", "--min-cycle", "2"]).status.code(), Some(2));
+    assert_eq!(run(&["graph", input, "-o", out]).status.code(), Some(2), "missing --kind");
+}

@@ -81,13 +81,22 @@ pub fn euclidean_mst(points: &[Point3], candidates: &Neighbourhoods) -> Result<E
             what: format!("point {point} has neighbour {} but there are only {n} points", candidates.indices[pos]),
         });
     }
+    // Each undirected candidate once: from i's row when i < j, or when j < i and i is not in
+    // j's row (halves the sort for mutual neighbours).
     let edges: Vec<WeightedEdge> = (0..n)
         .into_par_iter()
         .flat_map_iter(|i| {
-            candidates.of(i).iter().filter(move |&&j| (j as usize) != i).map(move |&j| {
-                let (a, b) = if (i as u32) < j { (i as u32, j) } else { (j, i as u32) };
-                WeightedEdge { i: a, j: b, weight: points[a as usize].distance(points[b as usize]) }
-            })
+            candidates
+                .of(i)
+                .iter()
+                .filter(move |&&j| {
+                    let j = j as usize;
+                    j > i || (j < i && !candidates.of(j).contains(&(i as u32)))
+                })
+                .map(move |&j| {
+                    let (a, b) = if (i as u32) < j { (i as u32, j) } else { (j, i as u32) };
+                    WeightedEdge { i: a, j: b, weight: points[a as usize].distance(points[b as usize]) }
+                })
         })
         .collect();
     let forest = minimum_spanning_forest(n, &edges)?;
