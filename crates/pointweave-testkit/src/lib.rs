@@ -51,6 +51,11 @@
 //! [`files::write_bytes`] and [`files::assert_malformed`] (a one-line `Malformed` error naming the
 //! file, its location and message containing given fragments) for reader tests.
 //!
+//! ## [`graphs`]
+//!
+//! [`graphs::random_edges`] (`G(n, p)`), [`graphs::random_outerplanar`] (triangulated polygon with
+//! chords deleted, relabelled; returns its Hamiltonian cycle).
+//!
 //! ## [`oracles`]
 //!
 //! [`oracles::angle_between_deg`] (oriented, `[0, 180]`), [`oracles::unoriented_angle_deg`]
@@ -71,6 +76,7 @@
 #![deny(missing_docs)]
 
 pub mod files;
+pub mod graphs;
 pub mod meshes;
 pub mod oracles;
 mod rng;

@@ -203,15 +203,7 @@ mod tests {
         let mut rng = pointweave_testkit::Rng::new(5);
         for case in 0..400 {
             let n = 1 + (rng.uniform() * 14.0) as usize;
-            let p = [0.1, 0.2, 0.35, 0.6][case % 4];
-            let mut edges = Vec::new();
-            for a in 0..n as u32 {
-                for b in a + 1..n as u32 {
-                    if rng.uniform() < p {
-                        edges.push([a, b]);
-                    }
-                }
-            }
+            let edges = pointweave_testkit::graphs::random_edges(&mut rng, n, [0.1, 0.2, 0.35, 0.6][case % 4]);
             let g = CsrGraph::from_edges(n, &edges).unwrap();
             let got = biconnected_components(&g);
             let (blocks, cut) = brute(&g);

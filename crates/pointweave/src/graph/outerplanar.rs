@@ -330,33 +330,8 @@ fn crossing_chord(g: &CsrGraph, cycle: &[u32]) -> Option<[[u32; 2]; 2]> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use pointweave_testkit::graphs::{random_edges, random_outerplanar};
     use pointweave_testkit::Rng;
-
-    /// A random triangulated polygon on `n` vertices with a share of its chords deleted, randomly
-    /// relabelled. Returns the graph and its Hamiltonian cycle (the polygon, relabelled).
-    fn random_outerplanar(rng: &mut Rng, n: usize, delete: f64) -> (Vec<[u32; 2]>, Vec<u32>) {
-        let mut edges: Vec<[u32; 2]> = (0..n as u32).map(|i| [i, (i + 1) % n as u32]).collect();
-        let mut stack = vec![(0usize, n - 1)];
-        while let Some((i, j)) = stack.pop() {
-            if j - i < 2 {
-                continue;
-            }
-            let k = i + 1 + ((rng.uniform() * (j - i - 1) as f64) as usize).min(j - i - 2);
-            for (a, b) in [(i, k), (k, j)] {
-                if b - a >= 2 && rng.uniform() >= delete {
-                    edges.push([a as u32, b as u32]);
-                }
-                stack.push((a, b));
-            }
-        }
-        let mut label: Vec<u32> = (0..n as u32).collect();
-        for i in (1..n).rev() {
-            let j = ((rng.uniform() * (i + 1) as f64) as usize).min(i);
-            label.swap(i, j);
-        }
-        let edges = edges.iter().map(|e| [label[e[0] as usize], label[e[1] as usize]]).collect();
-        (edges, label)
-    }
 
     /// Whether two cyclic orders are the same up to rotation and reversal.
     fn same_cycle(a: &[u32], b: &[u32]) -> bool {
@@ -437,15 +412,7 @@ mod tests {
         let mut counts = [0usize; 2];
         for case in 0..1500 {
             let n = 1 + (rng.uniform() * 7.0) as usize;
-            let p = [0.3, 0.5, 0.7][case % 3];
-            let mut edges = Vec::new();
-            for a in 0..n as u32 {
-                for b in a + 1..n as u32 {
-                    if rng.uniform() < p {
-                        edges.push([a, b]);
-                    }
-                }
-            }
+            let edges = random_edges(&mut rng, n, [0.3, 0.5, 0.7][case % 3]);
             let g = CsrGraph::from_edges(n, &edges).unwrap();
             let expected = brute_outerplanar(n, &edges);
             let got = test_outerplanar(&g);
