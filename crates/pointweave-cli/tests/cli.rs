@@ -258,6 +258,16 @@ fn graph_kinds_write_edges_and_report_them() {
     assert_eq!(edges_of["mst"], 1838);
     assert!(edges_of["msg"] > edges_of["mst"]);
     assert!(edges_of["gabriel"] < edges_of["knn"]);
+    // The Delaunay cover is written as triangles on the input points.
+    let cover = dir.path().join("cover.ply");
+    let o = run(&["graph", input, "-o", cover.to_str().unwrap(), "--kind", "delaunay-cover", "--json", "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let back = pointweave::io::read(&cover).unwrap();
+    assert_eq!(back.triangles.len(), r["triangles"].as_u64().unwrap() as usize);
+    assert!(back.triangles.len() > 3000, "{r}");
+    let share = r["consistent_share"].as_f64().unwrap();
+    assert!(share > 0.5 && share <= 1.0, "{r}");
     // OBJ output and determinism across thread counts.
     let a = dir.path().join("a.obj");
     let b = dir.path().join("b.obj");

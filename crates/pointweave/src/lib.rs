@@ -36,6 +36,7 @@
 pub mod graph;
 pub mod io;
 pub mod linalg;
+pub mod local_delaunay;
 pub mod mesh;
 pub mod neighbourhood;
 pub mod normals;

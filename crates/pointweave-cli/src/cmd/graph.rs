@@ -29,6 +29,8 @@ pub enum Kind {
     Msg,
     /// The Gabriel subgraph of the kNN graph (no point strictly inside an edge's diametral ball).
     Gabriel,
+    /// The Delaunay cover: the union of the local Delaunay fans (written as triangles).
+    DelaunayCover,
 }
 
 /// Arguments of `graph`.
@@ -63,6 +65,7 @@ pub fn run(args: GraphArgs) -> anyhow::Result<()> {
     let k = args.k.unwrap_or(match args.kind {
         Kind::Mst | Kind::Msg => 16,
         Kind::Knn | Kind::Gabriel => 8,
+        Kind::DelaunayCover => pointweave::local_delaunay::DEFAULT_K,
     });
     let min_cycle = args.min_cycle.unwrap_or(12);
     if min_cycle < 3 {
@@ -81,7 +84,12 @@ pub fn run(args: GraphArgs) -> anyhow::Result<()> {
     stages.insert("knn_seconds".into(), json!(t.elapsed().as_secs_f64()));
     let t = Instant::now();
     let mut extra = serde_json::Map::new();
+    let mut triangles: Vec<[u32; 3]> = Vec::new();
     let edges: Vec<[u32; 2]> = match args.kind {
+        Kind::DelaunayCover => {
+            triangles = delaunay_cover(points, &index, &nb, &mut extra).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            Vec::new()
+        }
         Kind::Knn => CsrGraph::from_neighbourhoods(&nb).edges().collect(),
         Kind::Mst => {
             let tree = euclidean_mst(points, &nb).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
@@ -107,11 +115,16 @@ pub fn run(args: GraphArgs) -> anyhow::Result<()> {
         }
     };
     stages.insert("graph_seconds".into(), json!(t.elapsed().as_secs_f64()));
-    let graph = CsrGraph::from_edges(points.len(), &edges).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+    let mut all_edges = edges.clone();
+    all_edges.extend(triangles.iter().flat_map(|t| [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]]));
+    let graph = CsrGraph::from_edges(points.len(), &all_edges).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
     let components = connected_components(&graph);
-    let out = Dataset { cloud: data.cloud.clone(), edges, ..Dataset::default() };
+    let out = Dataset { cloud: data.cloud.clone(), edges, triangles, ..Dataset::default() };
     timings.time("write", || pointweave::io::write(&args.output.output, &out, &args.output.options()))?;
-    let kind = format!("{:?}", args.kind).to_lowercase();
+    let kind = match args.kind {
+        Kind::DelaunayCover => "delaunay-cover".to_string(),
+        k => format!("{k:?}").to_lowercase(),
+    };
     let mut report = json!({
         "command": "graph",
         "kind": kind,
@@ -119,7 +132,8 @@ pub fn run(args: GraphArgs) -> anyhow::Result<()> {
         "output": args.output.output.display().to_string(),
         "points": points.len(),
         "k": k,
-        "edges": out.edges.len(),
+        "edges": graph.edge_count(),
+        "triangles": out.triangles.len(),
         "components": components.count,
         "timings": timings.to_json(),
         "stage_timings": stages,
@@ -128,11 +142,45 @@ pub fn run(args: GraphArgs) -> anyhow::Result<()> {
         obj.extend(extra);
     }
     let summary = vec![format!(
-        "wrote {} ({kind} graph: {} points, {} edges, {} components)",
+        "wrote {} ({kind}: {} points, {} edges, {} triangles, {} components)",
         args.output.output.display(),
         points.len(),
-        out.edges.len(),
+        graph.edge_count(),
+        out.triangles.len(),
         components.count
     )];
     emit(args.common.json, args.common.quiet, &report, &summary)
+}
+
+/// The Delaunay cover of `points` from the kNN neighbourhoods `nb`: normals (default estimate,
+/// oriented) give the tangent frames; each cover triangle is written counter-clockwise around
+/// the normal of its first vertex. Adds `open_fans`, `collinear_fans`, `consistent_triangles`
+/// (in all three vertices' fans) and their share to `extra`.
+fn delaunay_cover(
+    points: &[pointweave::Point3],
+    index: &KdTree,
+    nb: &pointweave::neighbourhood::Neighbourhoods,
+    extra: &mut serde_json::Map<String, serde_json::Value>,
+) -> anyhow::Result<Vec<[u32; 3]>> {
+    let params = pointweave::normals::NormalParams::default();
+    let normals = pointweave::normals::estimate_normals_with_index(index, &params, &pointweave::progress::NoProgress)?;
+    let d = pointweave::local_delaunay::local_delaunay(points, nb, &normals.pca.frames)?;
+    let cover = pointweave::local_delaunay::delaunay_cover(&d);
+    let consistent = cover.iter().filter(|(_, c)| *c == 3).count();
+    extra.insert("open_fans".into(), json!(d.open.iter().filter(|&&o| o).count()));
+    extra.insert("collinear_fans".into(), json!(d.collinear.iter().filter(|&&c| c).count()));
+    extra.insert("consistent_triangles".into(), json!(consistent));
+    extra.insert("consistent_share".into(), json!(consistent as f64 / cover.len().max(1) as f64));
+    let n = normals.normals();
+    Ok(cover
+        .into_iter()
+        .map(|([a, b, c], _)| {
+            let (pa, pb, pc) = (points[a as usize], points[b as usize], points[c as usize]);
+            if (pb - pa).cross(pc - pa).dot(n[a as usize]) < 0.0 {
+                [a, c, b]
+            } else {
+                [a, b, c]
+            }
+        })
+        .collect())
 }
