@@ -3,7 +3,7 @@
 //!
 //! 1. Candidates: the edges of a neighbourhood (normally the `k` nearest neighbours, `k = 16`),
 //!    weighted by their Euclidean length.
-//! 2. Kruskal over the candidates ([`minimum_spanning_forest`]: parallel sort, union–find,
+//! 2. Kruskal over the candidates ([`super::minimum_spanning_forest`]: filter-Kruskal, union–find,
 //!    deterministic `(length, i, j)` ties).
 //! 3. If the candidate graph is not connected (separate clusters farther apart than their
 //!    `k`-th neighbours), the forest is linked by the cut property: the shortest edge leaving a
@@ -23,7 +23,8 @@
 
 use rayon::prelude::*;
 
-use super::{minimum_spanning_forest, GraphError, UnionFind, WeightedEdge};
+use super::mst::{edge_key, forest_from_keys};
+use super::{GraphError, UnionFind, WeightedEdge};
 use crate::neighbourhood::Neighbourhoods;
 use crate::spatial::{KdTree, Neighbour, SpatialIndex};
 use crate::types::Point3;
@@ -49,8 +50,7 @@ pub struct Emst {
 /// # Errors
 /// [`GraphError::Invalid`] when `candidates` does not have one row per point or names a point out
 /// of range; [`GraphError::TooManyVertices`] beyond `u32::MAX` points;
-/// [`GraphError::NonFiniteWeight`] for a candidate edge with a non-finite length (a point with a
-/// NaN or infinite coordinate).
+/// [`GraphError::Invalid`] also for a point with a NaN or infinite coordinate.
 ///
 /// # Example
 /// ```
@@ -81,9 +81,12 @@ pub fn euclidean_mst(points: &[Point3], candidates: &Neighbourhoods) -> Result<E
             what: format!("point {point} has neighbour {} but there are only {n} points", candidates.indices[pos]),
         });
     }
-    // Each undirected candidate once: from i's row when i < j, or when j < i and i is not in
-    // j's row (halves the sort for mutual neighbours).
-    let edges: Vec<WeightedEdge> = (0..n)
+    if let Some(point) = points.iter().position(|p| !p.is_finite()) {
+        return Err(GraphError::Invalid { what: format!("point {point} has a non-finite coordinate") });
+    }
+    // Each undirected candidate once, as a sort key: from i's row when i < j, or when j < i and
+    // i is not in j's row (halves the sort for mutual neighbours).
+    let keys: Vec<u128> = (0..n)
         .into_par_iter()
         .flat_map_iter(|i| {
             candidates
@@ -95,12 +98,11 @@ pub fn euclidean_mst(points: &[Point3], candidates: &Neighbourhoods) -> Result<E
                 })
                 .map(move |&j| {
                     let (a, b) = if (i as u32) < j { (i as u32, j) } else { (j, i as u32) };
-                    WeightedEdge { i: a, j: b, weight: points[a as usize].distance(points[b as usize]) }
+                    edge_key(points[a as usize].distance(points[b as usize]), a, b)
                 })
         })
         .collect();
-    let forest = minimum_spanning_forest(n, &edges)?;
-    drop(edges);
+    let forest = forest_from_keys(n, keys);
     let candidate_components = forest.components;
     let mut tree = forest.edges;
     let mut linking_edges = 0;

@@ -87,36 +87,118 @@ pub fn minimum_spanning_forest(vertices: usize, edges: &[WeightedEdge]) -> Resul
         let vertex = if e.i as usize >= vertices { e.i } else { e.j };
         return Err(GraphError::VertexOutOfRange { edge, vertex, vertices });
     }
-    let mut keys: Vec<u128> = edges
+    let keys: Vec<u128> = edges
         .par_iter()
         .filter(|e| e.i != e.j)
         .map(|e| {
             let (i, j) = if e.i < e.j { (e.i, e.j) } else { (e.j, e.i) };
-            (ordered_bits(e.weight) as u128) << 64 | (i as u128) << 32 | j as u128
+            edge_key(e.weight, i, j)
         })
         .collect();
-    keys.par_sort_unstable();
+    Ok(forest_from_keys(vertices, keys))
+}
+
+/// The sort key of edge `{i, j}` (`i < j`) of weight `w`: `(w, i, j)` in `f64::total_cmp` order.
+#[inline]
+pub(crate) fn edge_key(w: f64, i: u32, j: u32) -> u128 {
+    (ordered_bits(w) as u128) << 64 | (i as u128) << 32 | j as u128
+}
+
+/// [`minimum_spanning_forest`] from validated, unique [`edge_key`]s (endpoints `< vertices`,
+/// finite weights, `i < j`).
+pub(crate) fn forest_from_keys(vertices: usize, keys: Vec<u128>) -> SpanningForest {
     let mut uf = UnionFind::new(vertices);
     let mut tree = Vec::with_capacity(vertices.saturating_sub(1));
     let mut total_weight = 0.0;
+    filter_kruskal(keys, &mut uf, &mut tree, &mut total_weight);
+    let labels = uf.labels();
+    SpanningForest { edges: tree, components: uf.set_count(), labels, total_weight }
+}
+
+/// Below this many edges [`filter_kruskal`] sorts them all at once.
+const FILTER_SMALL: usize = 1 << 20;
+
+/// Kruskal over `keys` (`(weight bits, i, j)`, unique) in ascending order, accepting into `tree`.
+///
+/// Filter-Kruskal (Osipov, Sanders & Singler, ALENEX 2009): split at a sampled median key,
+/// process the lighter half first (recursively), then drop the heavier edges whose endpoints are
+/// already connected, before sorting what is left of them. Minimum spanning trees of kNN graphs
+/// use mostly the shortest edges, so most heavy edges are filtered out unsorted. The accepted
+/// edges and their order are exactly those of plain Kruskal on the whole sorted list.
+fn filter_kruskal(mut keys: Vec<u128>, uf: &mut UnionFind, tree: &mut Vec<WeightedEdge>, total_weight: &mut f64) {
+    if uf.set_count() <= 1 || keys.is_empty() {
+        return;
+    }
+    if keys.len() > FILTER_SMALL {
+        let step = keys.len() / 1024;
+        let mut sample: Vec<u128> = (0..1024).map(|s| keys[s * step]).collect();
+        sample.sort_unstable();
+        let pivot = sample[sample.len() / 2];
+        let (light, heavy): (Vec<u128>, Vec<u128>) = keys.into_par_iter().partition(|&k| k <= pivot);
+        if !light.is_empty() && !heavy.is_empty() {
+            filter_kruskal(light, uf, tree, total_weight);
+            if uf.set_count() <= 1 {
+                return;
+            }
+            let roots: Vec<u32> = (0..uf.len() as u32).map(|v| uf.find(v)).collect();
+            let heavy: Vec<u128> = heavy
+                .into_par_iter()
+                .filter(|&k| roots[((k >> 32) as u32) as usize] != roots[(k as u32) as usize])
+                .collect();
+            filter_kruskal(heavy, uf, tree, total_weight);
+            return;
+        }
+        keys = light.into_iter().chain(heavy).collect();
+    }
+    keys.par_sort_unstable();
     for key in keys {
         let (i, j) = ((key >> 32) as u32, key as u32);
         if uf.union(i, j) {
             let weight = from_ordered_bits((key >> 64) as u64);
-            total_weight += weight;
+            *total_weight += weight;
             tree.push(WeightedEdge { i, j, weight });
             if uf.set_count() == 1 {
                 break;
             }
         }
     }
-    let labels = uf.labels();
-    Ok(SpanningForest { edges: tree, components: uf.set_count(), labels, total_weight })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Above `FILTER_SMALL` edges the filter path runs; it must accept exactly what plain Kruskal
+    /// on the fully sorted list accepts, in the same order.
+    #[test]
+    fn filter_kruskal_equals_plain_kruskal() {
+        let mut rng = pointweave_testkit::Rng::new(8);
+        let n = 60_000u32;
+        let m = FILTER_SMALL + FILTER_SMALL / 2;
+        // Coarse weights (many ties, broken by (i, j)) on a sparse random multigraph with
+        // self-loops.
+        let edges: Vec<WeightedEdge> = (0..m)
+            .map(|_| {
+                let i = (rng.uniform() * f64::from(n)) as u32 % n;
+                let j = (rng.uniform() * f64::from(n)) as u32 % n;
+                WeightedEdge { i, j, weight: (rng.uniform() * 100.0).floor() }
+            })
+            .collect();
+        let forest = minimum_spanning_forest(n as usize, &edges).unwrap();
+        let mut keys: Vec<u128> =
+            edges.iter().filter(|e| e.i != e.j).map(|e| edge_key(e.weight, e.i.min(e.j), e.i.max(e.j))).collect();
+        keys.sort_unstable();
+        let mut uf = UnionFind::new(n as usize);
+        let mut plain = Vec::new();
+        for k in keys {
+            let (i, j) = ((k >> 32) as u32, k as u32);
+            if uf.union(i, j) {
+                plain.push(WeightedEdge { i, j, weight: from_ordered_bits((k >> 64) as u64) });
+            }
+        }
+        assert_eq!(forest.edges, plain);
+        assert_eq!(forest.components, uf.set_count());
+    }
 
     fn e(i: u32, j: u32, weight: f64) -> WeightedEdge {
         WeightedEdge { i, j, weight }
