@@ -45,7 +45,7 @@ fn gabriel_of_knn8_1m(bencher: Bencher) {
     let tree = KdTree::new(points).unwrap();
     let nb = neighbourhood::compute(&tree, Neighbourhood::Knn { k: 8 }, &NoProgress).unwrap();
     let edges: Vec<[u32; 2]> = CsrGraph::from_neighbourhoods(&nb).edges().collect();
-    bencher.bench(|| gabriel_subgraph(points, &edges, &tree).len());
+    bencher.bench(|| gabriel_subgraph(points, &edges, &tree).unwrap().len());
 }
 
 /// KdTree + kNN (k = 12) + PCA frames + local Delaunay + cover.

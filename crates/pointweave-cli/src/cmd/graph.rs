@@ -10,6 +10,7 @@ use pointweave::graph::{
 };
 use pointweave::io::Dataset;
 use pointweave::neighbourhood::{self, Neighbourhood};
+use pointweave::progress::Progress;
 use pointweave::spatial::KdTree;
 use serde_json::json;
 
@@ -83,11 +84,22 @@ pub fn run(args: GraphArgs) -> anyhow::Result<()> {
         neighbourhood::compute(&index, Neighbourhood::Knn { k }, &bar).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
     stages.insert("knn_seconds".into(), json!(t.elapsed().as_secs_f64()));
     let t = Instant::now();
+    // The graph stages report no counts; a named spinner shows which one runs (the cover's
+    // normal estimation reports its own stages).
+    let stage = match args.kind {
+        Kind::Knn => "knn graph",
+        Kind::Mst => "spanning tree",
+        Kind::Msg => "spanning graph",
+        Kind::Gabriel => "gabriel test",
+        Kind::DelaunayCover => "delaunay cover",
+    };
+    bar.start(stage, 0);
     let mut extra = serde_json::Map::new();
     let mut triangles: Vec<[u32; 3]> = Vec::new();
     let edges: Vec<[u32; 2]> = match args.kind {
         Kind::DelaunayCover => {
-            triangles = delaunay_cover(points, &index, &nb, &mut extra).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            triangles =
+                delaunay_cover(points, &index, &nb, &bar, &mut extra).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
             Vec::new()
         }
         Kind::Knn => CsrGraph::from_neighbourhoods(&nb).edges().collect(),
@@ -111,9 +123,10 @@ pub fn run(args: GraphArgs) -> anyhow::Result<()> {
         Kind::Gabriel => {
             let knn: Vec<[u32; 2]> = CsrGraph::from_neighbourhoods(&nb).edges().collect();
             extra.insert("candidate_edges".into(), json!(knn.len()));
-            gabriel_subgraph(points, &knn, &index)
+            gabriel_subgraph(points, &knn, &index).map_err(|e| anyhow::anyhow!("{name}: {e}"))?
         }
     };
+    bar.finish();
     stages.insert("graph_seconds".into(), json!(t.elapsed().as_secs_f64()));
     let mut all_edges = edges.clone();
     all_edges.extend(triangles.iter().flat_map(|t| [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]]));
@@ -160,10 +173,12 @@ fn delaunay_cover(
     points: &[pointweave::Point3],
     index: &KdTree,
     nb: &pointweave::neighbourhood::Neighbourhoods,
+    bar: &Bar,
     extra: &mut serde_json::Map<String, serde_json::Value>,
 ) -> anyhow::Result<Vec<[u32; 3]>> {
     let params = pointweave::normals::NormalParams::default();
-    let normals = pointweave::normals::estimate_normals_with_index(index, &params, &pointweave::progress::NoProgress)?;
+    let normals = pointweave::normals::estimate_normals_with_index(index, &params, bar)?;
+    bar.start("delaunay cover", 0);
     let d = pointweave::local_delaunay::local_delaunay(points, nb, &normals.pca.frames)?;
     let cover = pointweave::local_delaunay::delaunay_cover(&d);
     let consistent = cover.iter().filter(|(_, c)| *c == 3).count();

@@ -8,8 +8,8 @@
 //! 3. If the candidate graph is not connected (separate clusters farther apart than their
 //!    `k`-th neighbours), the forest is linked by the cut property: the shortest edge leaving a
 //!    component is in the minimum spanning tree of the complete graph. Repeatedly the *smallest*
-//!    component (fewest points; lowest label on ties) is joined to its nearest point outside it,
-//!    found exactly: by kNN queries of growing `k` when the component is small (among its
+//!    component (fewest points, smallest point index on ties; kept in a heap) is joined to its
+//!    nearest point outside it, found exactly: by kNN queries of growing `k` when the component is small (among its
 //!    `|C| + 1` nearest neighbours any point has one outside `C`), or with a kd-tree of all other
 //!    points when it is large. Each round costs `O(|C|² log n)` or `O(n log n)`, whichever is
 //!    smaller.
@@ -20,6 +20,9 @@
 //! EMST has maximum degree 12 in 3D and its edges are short); the tests compare total lengths
 //! with a dense Prim on seeded clouds. Ties between equal lengths are broken by `(i, j)`, so the
 //! tree is unique.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
 
 use rayon::prelude::*;
 
@@ -75,10 +78,9 @@ pub fn euclidean_mst(points: &[Point3], candidates: &Neighbourhoods) -> Result<E
     if candidates.len() != n {
         return Err(GraphError::Invalid { what: format!("{} neighbourhood rows for {n} points", candidates.len()) });
     }
-    if let Some(pos) = candidates.indices.iter().position(|&j| j as usize >= n) {
-        let point = candidates.offsets.partition_point(|&o| o <= pos) - 1;
+    if let Some((point, neighbour)) = candidates.first_out_of_range(n) {
         return Err(GraphError::Invalid {
-            what: format!("point {point} has neighbour {} but there are only {n} points", candidates.indices[pos]),
+            what: format!("point {point} has neighbour {neighbour} but there are only {n} points"),
         });
     }
     if let Some(point) = points.iter().position(|p| !p.is_finite()) {
@@ -132,21 +134,18 @@ fn link_components(points: &[Point3], labels: &[u32], count: usize) -> Result<Ve
     }
     let mut links = Vec::with_capacity(count - 1);
     let mut out: Vec<Neighbour> = Vec::new();
+    // Components by (size, smallest point), smallest first; entries of merged-away or grown
+    // components are stale and skipped when popped. Labels number components by their smallest
+    // point, so the members lists start sorted and `first` is their first entry.
+    let mut first: Vec<u32> = members.iter().map(|m| m[0]).collect();
+    let mut queue: BinaryHeap<Reverse<(usize, u32, u32)>> =
+        (0..count as u32).map(|r| Reverse((members[r as usize].len(), first[r as usize], r))).collect();
     while sets.set_count() > 1 {
-        // The smallest current component (by size, then by its smallest point).
-        let (root, size) = {
-            let mut best: Option<(u32, usize, u32)> = None;
-            for r in 0..count as u32 {
-                if sets.find(r) == r {
-                    let size = members[r as usize].len();
-                    let first = members[r as usize].iter().copied().min().unwrap_or(u32::MAX);
-                    if best.is_none_or(|(_, s, f)| (size, first) < (s, f)) {
-                        best = Some((r, size, first));
-                    }
-                }
+        let (root, size) = loop {
+            let Reverse((size, _, r)) = queue.pop().expect("a live component is queued");
+            if sets.find(r) == r && members[r as usize].len() == size {
+                break (r, size);
             }
-            let (r, s, _) = best.expect("more than one set");
-            (r, s)
         };
         let component = &members[root as usize];
         let inside = |sets: &mut UnionFind, j: u32| sets.find(labels[j as usize]) == root;
@@ -194,6 +193,8 @@ fn link_components(points: &[Point3], labels: &[u32], count: usize) -> Result<Ve
         let (keep, gone) = if merged == root { (root, other) } else { (other, root) };
         let moved = std::mem::take(&mut members[gone as usize]);
         members[keep as usize].extend(moved);
+        first[keep as usize] = first[keep as usize].min(first[gone as usize]);
+        queue.push(Reverse((members[keep as usize].len(), first[keep as usize], keep)));
         let weight = d2.sqrt();
         if !weight.is_finite() {
             return Err(GraphError::NonFiniteWeight { edge: links.len(), weight });

@@ -11,14 +11,15 @@
 
 use rayon::prelude::*;
 
+use super::GraphError;
 use crate::spatial::SpatialIndex;
 use crate::types::Point3;
 
 /// The edges of `edges` (pairs of indices into `points`) whose diametral ball contains no point
 /// of `blockers` strictly inside, in input order.
 ///
-/// # Panics
-/// If an edge names a point outside `points` (callers pass edges of a graph on `points`).
+/// # Errors
+/// [`GraphError::VertexOutOfRange`] naming the first edge with an endpoint `≥ points.len()`.
 ///
 /// # Example
 /// ```
@@ -27,10 +28,20 @@ use crate::types::Point3;
 /// use pointweave::Point3;
 /// // The long side of an obtuse triangle is blocked by the third vertex.
 /// let p = [Point3::new(0.0, 0.0, 0.0), Point3::new(2.0, 0.0, 0.0), Point3::new(1.0, 0.2, 0.0)];
-/// let kept = gabriel_subgraph(&p, &[[0, 1], [0, 2], [1, 2]], &BruteForce::new(&p).unwrap());
+/// let kept = gabriel_subgraph(&p, &[[0, 1], [0, 2], [1, 2]], &BruteForce::new(&p).unwrap()).unwrap();
 /// assert_eq!(kept, vec![[0, 2], [1, 2]]);
 /// ```
-pub fn gabriel_subgraph(points: &[Point3], edges: &[[u32; 2]], blockers: &dyn SpatialIndex) -> Vec<[u32; 2]> {
+pub fn gabriel_subgraph(
+    points: &[Point3],
+    edges: &[[u32; 2]],
+    blockers: &dyn SpatialIndex,
+) -> Result<Vec<[u32; 2]>, GraphError> {
+    let vertices = points.len();
+    if let Some(edge) = edges.par_iter().position_first(|e| e[0] as usize >= vertices || e[1] as usize >= vertices) {
+        let e = edges[edge];
+        let vertex = if e[0] as usize >= vertices { e[0] } else { e[1] };
+        return Err(GraphError::VertexOutOfRange { edge, vertex, vertices });
+    }
     let blocker_points = blockers.points();
     let keep: Vec<bool> = edges
         .par_iter()
@@ -46,7 +57,7 @@ pub fn gabriel_subgraph(points: &[Point3], edges: &[[u32; 2]], blockers: &dyn Sp
             })
         })
         .collect();
-    edges.iter().zip(keep).filter(|(_, k)| *k).map(|(e, _)| *e).collect()
+    Ok(edges.iter().zip(keep).filter(|(_, k)| *k).map(|(e, _)| *e).collect())
 }
 
 #[cfg(test)]
@@ -74,10 +85,10 @@ mod tests {
                     .collect()
             };
             let all = KdTree::new(&points).unwrap();
-            assert_eq!(gabriel_subgraph(&points, &edges, &all), brute(&points), "seed {seed}");
+            assert_eq!(gabriel_subgraph(&points, &edges, &all).unwrap(), brute(&points), "seed {seed}");
             let subset: Vec<Point3> = points.iter().step_by(3).copied().collect();
             let some = BruteForce::new(&subset).unwrap();
-            assert_eq!(gabriel_subgraph(&points, &edges, &some), brute(&subset), "seed {seed}");
+            assert_eq!(gabriel_subgraph(&points, &edges, &some).unwrap(), brute(&subset), "seed {seed}");
         }
     }
 
@@ -92,7 +103,11 @@ mod tests {
             Point3::new(0.0, 0.0, 0.0),
         ];
         let index = KdTree::new(&p).unwrap();
-        assert_eq!(gabriel_subgraph(&p, &[[0, 2], [0, 1], [4, 1]], &index), vec![[0, 2], [0, 1], [4, 1]]);
-        assert!(gabriel_subgraph(&p, &[], &index).is_empty());
+        assert_eq!(gabriel_subgraph(&p, &[[0, 2], [0, 1], [4, 1]], &index).unwrap(), vec![[0, 2], [0, 1], [4, 1]]);
+        assert!(gabriel_subgraph(&p, &[], &index).unwrap().is_empty());
+        assert_eq!(
+            gabriel_subgraph(&p, &[[0, 1], [2, 7]], &index),
+            Err(GraphError::VertexOutOfRange { edge: 1, vertex: 7, vertices: 5 })
+        );
     }
 }

@@ -61,17 +61,10 @@ pub fn minimum_spanning_graph(
     sorted.dedup_by(|b, a| a.i == b.i && a.j == b.j);
     let mut sets = UnionFind::new(vertices);
     let mut adjacency: Vec<Vec<u32>> = vec![Vec::new(); vertices];
-    let mut stamp = vec![0u32; vertices];
-    let mut round = 0u32;
-    let (mut frontier, mut next): (Vec<u32>, Vec<u32>) = (Vec::new(), Vec::new());
+    let mut bfs = BoundedBfs::new(vertices);
     let mut kept = Vec::new();
     for e in sorted {
-        let take = if sets.union(e.i, e.j) {
-            true
-        } else {
-            round += 1;
-            !within(&adjacency, e.i, e.j, min_cycle.saturating_sub(1), &mut stamp, round, &mut frontier, &mut next)
-        };
+        let take = sets.union(e.i, e.j) || !bfs.within(&adjacency, e.i, e.j, min_cycle.saturating_sub(1));
         if take {
             adjacency[e.i as usize].push(e.j);
             adjacency[e.j as usize].push(e.i);
@@ -81,40 +74,46 @@ pub fn minimum_spanning_graph(
     Ok(kept)
 }
 
-/// Whether `v` is within `depth` edges of `u` (breadth-first, cut at `depth`).
-#[allow(clippy::too_many_arguments)]
-fn within(
-    adjacency: &[Vec<u32>],
-    u: u32,
-    v: u32,
-    depth: usize,
-    stamp: &mut [u32],
+/// Breadth-first search cut at a depth, with visit stamps so nothing is cleared between calls.
+struct BoundedBfs {
+    stamp: Vec<u32>,
     round: u32,
-    frontier: &mut Vec<u32>,
-    next: &mut Vec<u32>,
-) -> bool {
-    frontier.clear();
-    frontier.push(u);
-    stamp[u as usize] = round;
-    for _ in 0..depth {
-        next.clear();
-        for &x in frontier.iter() {
-            for &y in &adjacency[x as usize] {
-                if y == v {
-                    return true;
-                }
-                if stamp[y as usize] != round {
-                    stamp[y as usize] = round;
-                    next.push(y);
+    frontier: Vec<u32>,
+    next: Vec<u32>,
+}
+
+impl BoundedBfs {
+    fn new(vertices: usize) -> Self {
+        Self { stamp: vec![0; vertices], round: 0, frontier: Vec::new(), next: Vec::new() }
+    }
+
+    /// Whether `v` is within `depth` edges of `u` in `adjacency`.
+    fn within(&mut self, adjacency: &[Vec<u32>], u: u32, v: u32, depth: usize) -> bool {
+        self.round += 1;
+        let round = self.round;
+        self.frontier.clear();
+        self.frontier.push(u);
+        self.stamp[u as usize] = round;
+        for _ in 0..depth {
+            self.next.clear();
+            for &x in &self.frontier {
+                for &y in &adjacency[x as usize] {
+                    if y == v {
+                        return true;
+                    }
+                    if self.stamp[y as usize] != round {
+                        self.stamp[y as usize] = round;
+                        self.next.push(y);
+                    }
                 }
             }
+            if self.next.is_empty() {
+                return false;
+            }
+            std::mem::swap(&mut self.frontier, &mut self.next);
         }
-        if next.is_empty() {
-            return false;
-        }
-        std::mem::swap(frontier, next);
+        false
     }
-    false
 }
 
 #[cfg(test)]

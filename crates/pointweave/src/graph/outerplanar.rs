@@ -18,8 +18,11 @@
 //! neighbours adds at most one coupling, and the graph minus the two fixed vertices has
 //! treewidth ≤ 2, so such a vertex always exists while the input is outerplanar; the cost is
 //! `O(n log d)`, with no fill beyond one edge per step and no iteration tolerance. The system is a
-//! row-diagonally-dominant M-matrix, so elimination without pivoting is stable. Equal `φ` values
-//! (closer than `1e-12` relative) or a stuck elimination mean the graph is not outerplanar.
+//! row-diagonally-dominant M-matrix, so elimination without pivoting is stable. A stuck
+//! elimination means the graph is not outerplanar. The sorted order is then *checked*, not
+//! trusted: consecutive vertices must be adjacent (the closing edge `t s` is one by choice), so a
+//! returned cycle is always a Hamiltonian cycle of the input. No threshold on the gaps of `φ` is
+//! used: nested chords can make them far smaller than `1e-12` in a large, valid graph.
 //!
 //! [`test_outerplanar`] (Algorithm 2, TEST OUTERPLANAR): per block ([`biconnected_components`];
 //! a graph is outerplanar iff each of its blocks is): quick rejects (`m > 2n − 3`, no degree-2
@@ -56,11 +59,29 @@ pub enum OuterplanarError {
         /// A vertex of the stuck remainder.
         vertex: u32,
     },
-    /// Two vertices got (nearly) the same coordinate, or the order is not a cycle of the graph.
+    /// The order by `φ` is not a cycle of the graph (consecutive vertices not adjacent).
     #[error("not outerplanar: the barycentric order is not a Hamiltonian cycle (at vertex {vertex})")]
     NotAHamiltonianCycle {
         /// The vertex where the order fails.
         vertex: u32,
+    },
+    /// The fixed vertices `s`, `t` are out of range, equal, or not adjacent.
+    #[error("the fixed vertices {s} and {t} must be two adjacent vertices of the {vertices}-vertex graph")]
+    BadStart {
+        /// The vertex fixed at 0.
+        s: u32,
+        /// The vertex fixed at 1.
+        t: u32,
+        /// Number of vertices.
+        vertices: usize,
+    },
+    /// Per-entry weights of the wrong length.
+    #[error("{found} weights given, the graph has {expected} CSR entries")]
+    WeightCount {
+        /// `graph.targets.len()`.
+        expected: usize,
+        /// The length given.
+        found: usize,
     },
     /// A weight is not positive and finite.
     #[error("weight of edge {from} -> {to} is {weight}; weights must be positive and finite")]
@@ -98,9 +119,19 @@ struct Eliminated {
 /// error if the elimination gets stuck (see the module docs).
 ///
 /// # Errors
+/// [`OuterplanarError::BadStart`] unless `s` and `t` are distinct adjacent vertices,
+/// [`OuterplanarError::WeightCount`] for per-entry weights of the wrong length,
 /// [`OuterplanarError::NotOuterplanar`], [`OuterplanarError::BadWeight`].
 pub fn barycentric_map(graph: &CsrGraph, s: u32, t: u32, weights: Weights) -> Result<Vec<f64>, OuterplanarError> {
     let n = graph.len();
+    if s as usize >= n || t as usize >= n || graph.neighbours(s as usize).binary_search(&t).is_err() {
+        return Err(OuterplanarError::BadStart { s, t, vertices: n });
+    }
+    if let Weights::PerEntry(ws) = weights {
+        if ws.len() != graph.targets.len() {
+            return Err(OuterplanarError::WeightCount { expected: graph.targets.len(), found: ws.len() });
+        }
+    }
     // Row v: d_v x_v − Σ_u c_vu x_u = r_v over the unknown vertices; the fixed ones are in r.
     let fixed = |v: u32| v == s || v == t;
     let value = |v: u32| if v == t { 1.0 } else { 0.0 };
@@ -216,7 +247,7 @@ pub fn hamiltonian_cycle(graph: &CsrGraph, weights: Weights) -> Result<Vec<u32>,
     order.sort_by(|&a, &b| phi[a as usize].total_cmp(&phi[b as usize]).then(a.cmp(&b)));
     for w in order.windows(2) {
         let (a, b) = (w[0], w[1]);
-        if phi[b as usize] - phi[a as usize] <= 1e-12 || graph.neighbours(a as usize).binary_search(&b).is_err() {
+        if graph.neighbours(a as usize).binary_search(&b).is_err() {
             return Err(OuterplanarError::NotAHamiltonianCycle { vertex: a });
         }
     }
@@ -304,11 +335,10 @@ fn crossing_chord(g: &CsrGraph, cycle: &[u32]) -> Option<[[u32; 2]; 2]> {
     let mut stack: Vec<(usize, usize)> = Vec::new();
     for a in 0..m {
         while let Some(&(start, end)) = stack.last() {
+            // A chord above another is nested in it, so no chord on the stack ends before `a`.
+            debug_assert!(end >= a, "chord {start}-{end} still open at {a}");
             if end == a {
                 stack.pop();
-            } else if end < a {
-                // Unreachable for consistent input; treat as crossing.
-                return Some([[cycle[start], cycle[end]], [cycle[start], cycle[end]]]);
             } else {
                 break;
             }
@@ -473,5 +503,15 @@ mod tests {
         // Vertex 0 is fixed (the start), so its row is not read; vertex 1 is unknown.
         let bad = [1.0, 1.0, -1.0, 1.0, 1.0, 1.0, 1.0, 1.0];
         assert!(matches!(hamiltonian_cycle(&square, Weights::PerEntry(&bad)), Err(OuterplanarError::BadWeight { .. })));
+        assert!(matches!(
+            hamiltonian_cycle(&square, Weights::PerEntry(&bad[..3])),
+            Err(OuterplanarError::WeightCount { expected: 8, found: 3 })
+        ));
+        for (s, t) in [(0, 2), (0, 0), (0, 9), (9, 0)] {
+            assert!(
+                matches!(barycentric_map(&square, s, t, Weights::Uniform), Err(OuterplanarError::BadStart { .. })),
+                "{s}-{t}"
+            );
+        }
     }
 }

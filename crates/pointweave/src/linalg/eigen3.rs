@@ -95,36 +95,13 @@ impl Sym {
 /// assert!((e.vectors[0].z.abs() - 1.0).abs() < 1e-15);
 /// ```
 pub fn symmetric_eigen3(m: [[f64; 3]; 3]) -> SymmetricEigen3 {
-    let a = Sym::from_upper(&m);
-    // `f64::max` ignores NaN, so a NaN entry is checked for explicitly.
-    let scale = a.0.iter().fold(0.0f64, |s, x| s.max(x.abs()));
-    if !scale.is_finite() || a.0.iter().any(|x| x.is_nan()) {
-        return SymmetricEigen3::non_finite();
-    }
-    if scale == 0.0 {
-        return SymmetricEigen3::identity([0.0; 3]);
-    }
-    let inv = 1.0 / scale;
-    let b = Sym(a.0.map(|x| x * inv));
-    let [b00, b01, b02, b11, b12, b22] = b.0;
-    let q = (b00 + b11 + b22) / 3.0;
-    let c = Sym([b00 - q, b01, b02, b11 - q, b12, b22 - q]);
+    let (b, c, scale, p2, [mu_min, mu_mid, mu_max]) = match smith(&m) {
+        Smith::NonFinite => return SymmetricEigen3::non_finite(),
+        Smith::Zero => return SymmetricEigen3::identity([0.0; 3]),
+        Smith::Isotropic { b, scale, .. } => return finish(&b, scale, [Vector3::X, Vector3::Y, Vector3::Z]),
+        Smith::General { b, c, scale, p2, mu, .. } => (b, c, scale, p2, mu),
+    };
     let [c00, c01, c02, c11, c12, c22] = c.0;
-    let p2 = c00 * c00 + c11 * c11 + c22 * c22 + 2.0 * (c01 * c01 + c02 * c02 + c12 * c12);
-    // After scaling some entry has magnitude 1, so a multiple of the identity shows as p2 at
-    // rounding level.
-    if p2 <= 1e-30 {
-        return finish(&b, scale, [Vector3::X, Vector3::Y, Vector3::Z]);
-    }
-    let p = (p2 / 6.0).sqrt();
-    let ip = 1.0 / p;
-    let (d00, d01, d02, d11, d12, d22) = (c00 * ip, c01 * ip, c02 * ip, c11 * ip, c12 * ip, c22 * ip);
-    let det = d00 * (d11 * d22 - d12 * d12) - d01 * (d01 * d22 - d12 * d02) + d02 * (d01 * d12 - d11 * d02);
-    let r = (det * 0.5).clamp(-1.0, 1.0);
-    let phi = r.acos() / 3.0;
-    let mu_max = 2.0 * p * phi.cos();
-    let mu_min = 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
-    let mu_mid = -(mu_max + mu_min);
     let iso = if mu_max - mu_mid >= mu_mid - mu_min { mu_max } else { mu_min };
 
     let r0 = Vector3::new(c00 - iso, c01, c02);
@@ -184,31 +161,58 @@ pub fn symmetric_eigen3(m: [[f64; 3]; 3]) -> SymmetricEigen3 {
 /// assert!((v[0] - 1.0).abs() < 1e-12 && (v[1] - 2.0).abs() < 1e-12 && (v[2] - 3.0).abs() < 1e-12);
 /// ```
 pub fn symmetric_eigenvalues3(m: [[f64; 3]; 3]) -> [f64; 3] {
-    let a = Sym::from_upper(&m);
+    match smith(&m) {
+        Smith::NonFinite => [f64::NAN; 3],
+        Smith::Zero => [0.0; 3],
+        Smith::Isotropic { scale, q, .. } => [q * scale; 3],
+        Smith::General { scale, q, mu, .. } => mu.map(|x| (q + x) * scale),
+    }
+}
+
+/// Step 1 of the module docs, shared by [`symmetric_eigen3`] and [`symmetric_eigenvalues3`].
+enum Smith {
+    /// An entry is NaN or infinite.
+    NonFinite,
+    /// The zero matrix.
+    Zero,
+    /// A multiple of the identity (at rounding level after scaling): `A = q · scale · I`.
+    Isotropic { b: Sym, scale: f64, q: f64 },
+    /// `b = A / scale`, `c = b − q I`, `p2 = ‖c‖²_F`, and the eigenvalues `mu` (ascending) of `c`.
+    General { b: Sym, c: Sym, scale: f64, q: f64, p2: f64, mu: [f64; 3] },
+}
+
+fn smith(m: &[[f64; 3]; 3]) -> Smith {
+    let a = Sym::from_upper(m);
+    // `f64::max` ignores NaN, so a NaN entry is checked for explicitly.
     let scale = a.0.iter().fold(0.0f64, |s, x| s.max(x.abs()));
     if !scale.is_finite() || a.0.iter().any(|x| x.is_nan()) {
-        return [f64::NAN; 3];
+        return Smith::NonFinite;
     }
     if scale == 0.0 {
-        return [0.0; 3];
+        return Smith::Zero;
     }
     let inv = 1.0 / scale;
-    let [b00, b01, b02, b11, b12, b22] = a.0.map(|x| x * inv);
+    let b = Sym(a.0.map(|x| x * inv));
+    let [b00, b01, b02, b11, b12, b22] = b.0;
     let q = (b00 + b11 + b22) / 3.0;
-    let (c00, c11, c22) = (b00 - q, b11 - q, b22 - q);
-    let p2 = c00 * c00 + c11 * c11 + c22 * c22 + 2.0 * (b01 * b01 + b02 * b02 + b12 * b12);
+    let c = Sym([b00 - q, b01, b02, b11 - q, b12, b22 - q]);
+    let [c00, c01, c02, c11, c12, c22] = c.0;
+    let p2 = c00 * c00 + c11 * c11 + c22 * c22 + 2.0 * (c01 * c01 + c02 * c02 + c12 * c12);
+    // After scaling some entry has magnitude 1, so a multiple of the identity shows as p2 at
+    // rounding level.
     if p2 <= 1e-30 {
-        return [q * scale; 3];
+        return Smith::Isotropic { b, scale, q };
     }
     let p = (p2 / 6.0).sqrt();
     let ip = 1.0 / p;
-    let (d00, d01, d02, d11, d12, d22) = (c00 * ip, b01 * ip, b02 * ip, c11 * ip, b12 * ip, c22 * ip);
+    let (d00, d01, d02, d11, d12, d22) = (c00 * ip, c01 * ip, c02 * ip, c11 * ip, c12 * ip, c22 * ip);
     let det = d00 * (d11 * d22 - d12 * d12) - d01 * (d01 * d22 - d12 * d02) + d02 * (d01 * d12 - d11 * d02);
-    let phi = (det * 0.5).clamp(-1.0, 1.0).acos() / 3.0;
+    let r = (det * 0.5).clamp(-1.0, 1.0);
+    let phi = r.acos() / 3.0;
     let mu_max = 2.0 * p * phi.cos();
     let mu_min = 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
     let mu_mid = -(mu_max + mu_min);
-    [(q + mu_min) * scale, (q + mu_mid) * scale, (q + mu_max) * scale]
+    Smith::General { b, c, scale, q, p2, mu: [mu_min, mu_mid, mu_max] }
 }
 
 /// Sorts three orthonormal vectors by their Rayleigh quotients in `b`, fixes signs and

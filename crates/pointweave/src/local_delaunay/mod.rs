@@ -149,13 +149,8 @@ pub fn local_delaunay(
             frames: frames.len(),
         });
     }
-    if let Some(pos) = neighbourhoods.indices.iter().position(|&j| j as usize >= n) {
-        let point = neighbourhoods.offsets.partition_point(|&o| o <= pos) - 1;
-        return Err(LocalDelaunayError::NeighbourOutOfRange {
-            point,
-            neighbour: neighbourhoods.indices[pos],
-            points: n,
-        });
+    if let Some((point, neighbour)) = neighbourhoods.first_out_of_range(n) {
+        return Err(LocalDelaunayError::NeighbourOutOfRange { point, neighbour, points: n });
     }
     if let Some(point) =
         (0..n).find(|&i| !points[i].is_finite() || !frames[i].tangent1.is_finite() || !frames[i].tangent2.is_finite())
@@ -392,8 +387,14 @@ mod tests {
         }
     }
 
+    /// What holds on a randomly sampled sphere: the triangles present in all three of their
+    /// vertices' fans form an edge-manifold set, and they are most of the cover (measured 73.2%
+    /// here). ALGORITHMS.md §2.3's oracle, that they form a *closed* manifold, does not hold:
+    /// neighbouring tangent planes split nearly cocircular quads along different diagonals, so
+    /// the consistent part has holes there (358 boundary loops here). Kept as an open question for
+    /// the cover's users (chapter 8 snapping does not need closure of the cover).
     #[test]
-    fn consistent_cover_of_a_sphere_is_a_closed_manifold() {
+    fn consistent_cover_of_a_sphere_is_edge_manifold() {
         let s = shapes::sphere(4000, 1.0, 5);
         let r = estimate_normals(&s.points, &NormalParams::default(), &NoProgress).unwrap();
         let nb = compute(&KdTree::new(&s.points).unwrap(), Neighbourhood::Knn { k: DEFAULT_K }, &NoProgress).unwrap();
@@ -407,12 +408,13 @@ mod tests {
         let consistent: Vec<[u32; 3]> = cover.iter().filter(|(_, c)| *c == 3).map(|(t, _)| *t).collect();
         let share = consistent.len() as f64 / cover.len() as f64;
         println!("sphere 4000: {} cover triangles, {:.2}% consistent", cover.len(), 100.0 * share);
+        assert!(share > 0.7, "consistent share {share}");
+        // Each triangle is in at most three fans.
+        assert!(cover.iter().all(|&(_, c)| (1..=3).contains(&c)));
         let mesh = crate::TriMesh { vertices: s.points.clone(), triangles: consistent };
         let report = crate::mesh::topology_report(&mesh).unwrap();
         assert!(report.edge_manifold, "{report:?}");
-        // Euler characteristic of a sphere when closed; otherwise the consistent part has holes
-        // where the fans disagree, which the report counts.
-        println!("{report:?}");
+        assert_eq!(report.degenerate_faces, 0);
     }
 
     #[test]

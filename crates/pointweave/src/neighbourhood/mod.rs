@@ -80,6 +80,14 @@ impl Neighbourhoods {
         &self.distances[self.offsets[i]..self.offsets[i + 1]]
     }
 
+    /// The first neighbour index `≥ n_points`, as `(point, neighbour)`: the cheap check every
+    /// stage that indexes a point array with these neighbours makes first (parallel; the first
+    /// in storage order, so the same whatever the thread count).
+    pub fn first_out_of_range(&self, n_points: usize) -> Option<(usize, u32)> {
+        let pos = self.indices.par_iter().position_first(|&j| j as usize >= n_points)?;
+        Some((self.offsets.partition_point(|&o| o <= pos) - 1, self.indices[pos]))
+    }
+
     /// Checks the CSR invariants for a cloud of `n_points` points: `n_points + 1` offsets starting
     /// at 0, non-decreasing, ending at the number of entries; one distance per index; every
     /// neighbour index in range, not the centre itself and not repeated; distances finite,

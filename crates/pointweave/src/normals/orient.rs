@@ -248,9 +248,8 @@ pub fn orient_mst_with(
     if graph.len() != n {
         return Err(NormalsError::NeighbourhoodMismatch { points: n, neighbourhoods: graph.len() });
     }
-    if let Some(pos) = graph.indices.par_iter().position_first(|&j| j as usize >= n) {
-        let point = graph.offsets.partition_point(|&o| o <= pos) - 1;
-        return Err(NormalsError::NeighbourOutOfRange { point, neighbour: graph.indices[pos] as usize });
+    if let Some((point, neighbour)) = graph.first_out_of_range(n) {
+        return Err(NormalsError::NeighbourOutOfRange { point, neighbour: neighbour as usize });
     }
     if n == 0 {
         return Ok(OrientationReport::default());

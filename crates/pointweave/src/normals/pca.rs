@@ -450,9 +450,8 @@ pub fn pca_normals_scaled(
     if let Some(point) = crate::types::first_non_finite(points) {
         return Err(NormalsError::NonFinite { point });
     }
-    if let Some(pos) = neighbourhoods.indices.par_iter().position_first(|&j| j as usize >= n) {
-        let point = neighbourhoods.offsets.partition_point(|&o| o <= pos) - 1;
-        return Err(NormalsError::NeighbourOutOfRange { point, neighbour: neighbourhoods.indices[pos] as usize });
+    if let Some((point, neighbour)) = neighbourhoods.first_out_of_range(n) {
+        return Err(NormalsError::NeighbourOutOfRange { point, neighbour: neighbour as usize });
     }
     progress.start("pca normals", n as u64);
     let chunks: Vec<Result<Vec<PointPca>, NormalsError>> = (0..n.div_ceil(CHUNK))
