@@ -2,7 +2,10 @@
 //! graph.
 //!
 //! 1. Candidates: the edges of a neighbourhood (normally the `k` nearest neighbours, `k = 16`),
-//!    weighted by their Euclidean length.
+//!    weighted by their Euclidean length, read from the rows' `distances` (the
+//!    [`Neighbourhoods`] invariant: `|p_i − p_j|` computed as in the spatial indices, bitwise
+//!    equal to `Point3::distance`). Looking the points up instead cost about 40% of the EMST on
+//!    a 1M-point cloud in random order, every lookup a cache miss.
 //! 2. Kruskal over the candidates ([`super::minimum_spanning_forest`]: filter-Kruskal, union–find,
 //!    deterministic `(length, i, j)` ties).
 //! 3. If the candidate graph is not connected (separate clusters farther apart than their
@@ -91,16 +94,17 @@ pub fn euclidean_mst(points: &[Point3], candidates: &Neighbourhoods) -> Result<E
     let keys: Vec<u128> = (0..n)
         .into_par_iter()
         .flat_map_iter(|i| {
-            candidates
-                .of(i)
+            let range = candidates.offsets[i]..candidates.offsets[i + 1];
+            candidates.indices[range.clone()]
                 .iter()
-                .filter(move |&&j| {
+                .zip(&candidates.distances[range])
+                .filter(move |&(&j, _)| {
                     let j = j as usize;
                     j > i || (j < i && !candidates.of(j).contains(&(i as u32)))
                 })
-                .map(move |&j| {
+                .map(move |(&j, &d)| {
                     let (a, b) = if (i as u32) < j { (i as u32, j) } else { (j, i as u32) };
-                    edge_key(points[a as usize].distance(points[b as usize]), a, b)
+                    edge_key(d, a, b)
                 })
         })
         .collect();
