@@ -387,12 +387,11 @@ mod tests {
         }
     }
 
-    /// What holds on a randomly sampled sphere: the triangles present in all three of their
-    /// vertices' fans form an edge-manifold set, and they are most of the cover (measured 73.2%
-    /// here). ALGORITHMS.md §2.3's oracle, that they form a *closed* manifold, does not hold:
-    /// neighbouring tangent planes split nearly cocircular quads along different diagonals, so
-    /// the consistent part has holes there (358 boundary loops here). Kept as an open question for
-    /// the cover's users (chapter 8 snapping does not need closure of the cover).
+    /// What holds on a randomly sampled sphere at the default k = 12: the triangles present in
+    /// all three of their vertices' fans form an edge-manifold set, and they are most of the
+    /// cover (measured 73.2%). They do not close (358 holes here) because a point's 12 nearest
+    /// neighbours often miss one of its Delaunay neighbours on a random sample; the tests on the
+    /// even sphere and at k = 30 below show the oracle's closed form where it holds.
     #[test]
     fn consistent_cover_of_a_sphere_is_edge_manifold() {
         let s = shapes::sphere(4000, 1.0, 5);
@@ -415,6 +414,96 @@ mod tests {
         let report = crate::mesh::topology_report(&mesh).unwrap();
         assert!(report.edge_manifold, "{report:?}");
         assert_eq!(report.degenerate_faces, 0);
+    }
+
+    /// Whether triangle `t` is a face of the convex hull of `points` (all points on one closed
+    /// side of its plane), and the deepest violation otherwise.
+    fn hull_face_violation(points: &[Point3], t: [u32; 3]) -> f64 {
+        let [a, b, c] = t.map(|i| points[i as usize]);
+        let n = (b - a).cross(c - a).normalize();
+        let (mut lo, mut hi) = (0.0f64, 0.0f64);
+        for p in points {
+            let d = (*p - a).dot(n);
+            lo = lo.min(d);
+            hi = hi.max(d);
+        }
+        lo.abs().min(hi)
+    }
+
+    /// The Fibonacci sphere: evenly spread points, no two closer than about the spacing.
+    fn fibonacci_sphere(n: usize) -> Vec<Point3> {
+        (0..n)
+            .map(|i| {
+                let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
+                let r = (1.0 - z * z).sqrt();
+                let phi = i as f64 * std::f64::consts::PI * (3.0 - 5f64.sqrt());
+                Point3::new(r * phi.cos(), r * phi.sin(), z)
+            })
+            .collect()
+    }
+
+    /// The cover of a sphere sample and its consistent part (triangles in all three fans).
+    fn sphere_cover(points: &[Point3], k: usize) -> (Vec<([u32; 3], u8)>, Vec<[u32; 3]>) {
+        let r = estimate_normals(points, &NormalParams::default(), &NoProgress).unwrap();
+        let nb = compute(&KdTree::new(points).unwrap(), Neighbourhood::Knn { k }, &NoProgress).unwrap();
+        let d = local_delaunay(points, &nb, &r.pca.frames).unwrap();
+        let cover = delaunay_cover(&d);
+        let consistent = cover.iter().filter(|(_, c)| *c == 3).map(|(t, _)| *t).collect();
+        (cover, consistent)
+    }
+
+    /// ALGORITHMS.md §2.3's oracle in the form that holds. The Delaunay triangulation of points
+    /// on a sphere is their convex hull (2n − 4 faces), so every cover triangle can be checked
+    /// exactly by brute force. On an evenly spread sample at the default k = 12: every consistent
+    /// triangle is a hull face, the consistent part is 99.6% of the cover and edge-manifold, and
+    /// its only holes are the nearly cocircular quads (4-edge loops), where the two tangent
+    /// planes at the ends of one diagonal choose it and the two at the other ends choose the
+    /// other (each of the quad's four triangles is then in exactly two fans). Adding the two hull
+    /// triangles of each quad closes it: a closed genus-0 manifold with all 2n − 4 hull faces.
+    #[test]
+    fn consistent_cover_of_an_even_sphere_is_its_delaunay_triangulation_up_to_cocircular_quads() {
+        let points = fibonacci_sphere(4000);
+        let (cover, consistent) = sphere_cover(&points, DEFAULT_K);
+        let share = consistent.len() as f64 / cover.len() as f64;
+        println!("fibonacci 4000: {} cover triangles, {:.2}% consistent", cover.len(), 100.0 * share);
+        assert!(share > 0.99, "consistent share {share}");
+        assert!(consistent.iter().all(|&t| hull_face_violation(&points, t) <= 1e-12));
+        let report =
+            crate::mesh::topology_report(&crate::TriMesh { vertices: points.clone(), triangles: consistent.clone() })
+                .unwrap();
+        assert!(report.edge_manifold, "{report:?}");
+        assert_eq!(report.boundary_edges, 4 * report.boundary_loops, "holes are quads: {report:?}");
+        let others: Vec<&([u32; 3], u8)> = cover.iter().filter(|(_, c)| *c != 3).collect();
+        assert!(others.iter().all(|(_, c)| *c == 2));
+        assert_eq!(others.len(), 4 * report.boundary_loops);
+        let mut closed = consistent;
+        closed.extend(others.iter().map(|(t, _)| *t).filter(|&t| hull_face_violation(&points, t) <= 1e-12));
+        assert_eq!(closed.len(), 2 * points.len() - 4);
+        let report = crate::mesh::topology_report(&crate::TriMesh { vertices: points, triangles: closed }).unwrap();
+        assert!(report.closed && report.edge_manifold && report.vertex_manifold, "{report:?}");
+        assert_eq!(report.euler_characteristic, 2);
+    }
+
+    /// On a randomly sampled sphere the cover needs more neighbours: with k = 12 a point's 12
+    /// nearest neighbours often miss some of its Delaunay neighbours, so fans disagree (73%
+    /// consistent, 278 hull faces in no fan); with k = 30 the cover contains every hull face,
+    /// 99.0% of it is consistent, and consistent triangles that are not hull faces are rare and
+    /// nearly cocircular (measured: 1 of 7961, 4e-5 from the plane at spacing 0.056).
+    #[test]
+    fn cover_of_a_random_sphere_contains_its_delaunay_triangulation_at_k_30() {
+        let points = shapes::sphere(4000, 1.0, 5).points;
+        let (cover, consistent) = sphere_cover(&points, 30);
+        let share = consistent.len() as f64 / cover.len() as f64;
+        let hull_faces = cover.iter().filter(|(t, _)| hull_face_violation(&points, *t) <= 1e-12).count();
+        let off_hull: Vec<f64> =
+            consistent.iter().map(|&t| hull_face_violation(&points, t)).filter(|&v| v > 1e-12).collect();
+        println!(
+            "random 4000, k = 30: {:.2}% consistent, {hull_faces} hull faces, off-hull {off_hull:?}",
+            100.0 * share
+        );
+        assert_eq!(hull_faces, 2 * points.len() - 4);
+        assert!(share > 0.99, "consistent share {share}");
+        assert!(off_hull.len() * 1000 <= consistent.len() && off_hull.iter().all(|&v| v < 1e-3), "{off_hull:?}");
     }
 
     #[test]
