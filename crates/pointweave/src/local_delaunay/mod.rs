@@ -442,8 +442,11 @@ mod tests {
             .collect()
     }
 
+    /// A cover: triangles with the number of fans they are in.
+    type Cover = Vec<([u32; 3], u8)>;
+
     /// The cover of a sphere sample and its consistent part (triangles in all three fans).
-    fn sphere_cover(points: &[Point3], k: usize) -> (Vec<([u32; 3], u8)>, Vec<[u32; 3]>) {
+    fn sphere_cover(points: &[Point3], k: usize) -> (Cover, Vec<[u32; 3]>) {
         let r = estimate_normals(points, &NormalParams::default(), &NoProgress).unwrap();
         let nb = compute(&KdTree::new(points).unwrap(), Neighbourhood::Knn { k }, &NoProgress).unwrap();
         let d = local_delaunay(points, &nb, &r.pca.frames).unwrap();
