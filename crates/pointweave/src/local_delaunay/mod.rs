@@ -10,14 +10,17 @@
 //!
 //! 1. `q_j = ((p_j − p_i) · t1, (p_j − p_i) · t2) / d_k` (`d_k` the largest neighbour distance:
 //!    the Delaunay triangulation does not change under scaling, and unit-size coordinates keep
-//!    spade's exact predicates far from their range limits at any scale of the cloud);
-//! 2. the 2D Delaunay triangulation of `q_i = 0` and the `q_j` (spade, exact predicates),
-//!    neighbours inserted nearest first; a neighbour whose projection coincides with an earlier
-//!    one (or with `q_i`) is left out;
-//! 3. the out-edges of `q_i` in counter-clockwise order: their targets are the Delaunay
-//!    neighbourhood; the face left of each out-edge is a fan triangle unless it is the outer face
-//!    (then the fan is open there, and the list starts right after that gap, so that consecutive
-//!    entries always form a fan triangle and, for an open fan, the last and first do not).
+//!    the exact predicates far from their range limits at any scale of the cloud);
+//! 2. the star of `q_i = 0` in the 2D Delaunay triangulation of `q_i` and the `q_j` (exact
+//!    predicates; computed directly as a convex hull in the plane inverted about `q_i`, without
+//!    building the triangulation: see `local_delaunay/star.rs`, which the tests check against spade's full
+//!    triangulation); a neighbour whose projection coincides with a nearer one (or with `q_i`)
+//!    is left out;
+//! 3. the star's edges in counter-clockwise order: their targets are the Delaunay
+//!    neighbourhood; consecutive targets form a fan triangle except across the gap of an open fan
+//!    (`q_i` on the hull of its projected neighbours); the list of an open fan starts right after
+//!    that gap, so that consecutive entries always form a fan triangle and the last and first do
+//!    not.
 //!
 //! Counter-clockwise is around `n = t1 × t2`, the sign of the PCA normal, so orient the normals
 //! first if the order should agree between neighbouring points. Every point is computed on its
@@ -26,9 +29,10 @@
 //! Failure mode (§2.3): at sharp edges and corners the tangent plane is unreliable and the
 //! projection folds, which gives wrong neighbourhoods; the thesis asks for dense sampling there.
 
+mod star;
+
 use rayon::prelude::*;
-use spade::handles::FixedVertexHandle;
-use spade::{DelaunayTriangulation, Point2, Triangulation};
+use star::{delaunay_star, FanShape, Projected, StarScratch};
 
 use crate::neighbourhood::Neighbourhoods;
 use crate::normals::LocalFrame;
@@ -189,22 +193,6 @@ pub fn local_delaunay(
     Ok(out)
 }
 
-/// The shape of one point's fan.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum FanShape {
-    Closed,
-    Open,
-    Collinear,
-}
-
-/// Buffers reused from point to point.
-#[derive(Default)]
-struct Scratch {
-    /// Neighbour index of each triangulation vertex (by handle index); `u32::MAX` for the centre.
-    owner: Vec<u32>,
-    ring: Vec<(u32, bool)>,
-}
-
 /// Appends the Delaunay neighbourhood of point `i` to `out` and returns the shape of its fan.
 fn point_fan(
     points: &[Point3],
@@ -220,55 +208,19 @@ fn point_fan(
         return FanShape::Collinear;
     }
     let inv = 1.0 / reach;
-    let mut tri: DelaunayTriangulation<Point2<f64>> = DelaunayTriangulation::new();
-    scratch.owner.clear();
-    let Ok(origin) = tri.insert(Point2::new(0.0, 0.0)) else { return FanShape::Collinear };
-    scratch.owner.push(u32::MAX);
-    for &j in neighbours {
-        if j as usize == i {
-            continue;
-        }
+    scratch.projected.clear();
+    scratch.projected.extend(neighbours.iter().filter(|&&j| j as usize != i).map(|&j| {
         let d = points[j as usize] - centre;
-        let q = Point2::new(d.dot(frame.tangent1) * inv, d.dot(frame.tangent2) * inv);
-        if let Ok(h) = tri.insert(q) {
-            if h.index() == scratch.owner.len() {
-                scratch.owner.push(j);
-            }
-        }
-    }
-    ring(&tri, origin, scratch, out)
+        Projected { q: [d.dot(frame.tangent1) * inv, d.dot(frame.tangent2) * inv], id: j }
+    }));
+    delaunay_star(&scratch.projected, &mut scratch.star, out)
 }
 
-/// The counter-clockwise ring of `origin`'s neighbours (see [`point_fan`]).
-fn ring(
-    tri: &DelaunayTriangulation<Point2<f64>>,
-    origin: FixedVertexHandle,
-    scratch: &mut Scratch,
-    out: &mut Vec<u32>,
-) -> FanShape {
-    scratch.ring.clear();
-    for e in tri.vertex(origin).out_edges() {
-        scratch.ring.push((scratch.owner[e.to().index()], e.face().is_outer()));
-    }
-    let m = scratch.ring.len();
-    if m == 0 || tri.num_inner_faces() == 0 {
-        // No triangle at all: every projection on one line through the point (or none left).
-        out.extend(scratch.ring.iter().map(|&(j, _)| j));
-        return FanShape::Collinear;
-    }
-    // Start after the first outer sector (the gap of an open fan), else at the smallest index
-    // (a deterministic rotation of a closed ring).
-    let gap = scratch.ring.iter().position(|&(_, outer)| outer);
-    let start = match gap {
-        Some(g) => (g + 1) % m,
-        None => (0..m).min_by_key(|&j| scratch.ring[j].0).unwrap_or(0),
-    };
-    out.extend((0..m).map(|j| scratch.ring[(start + j) % m].0));
-    let outer_sectors = scratch.ring.iter().filter(|&&(_, outer)| outer).count();
-    match outer_sectors {
-        0 => FanShape::Closed,
-        _ => FanShape::Open,
-    }
+/// Buffers reused from point to point.
+#[derive(Default)]
+struct Scratch {
+    projected: Vec<Projected>,
+    star: StarScratch,
 }
 
 /// The Delaunay cover: every fan triangle as a sorted index triple, deduplicated and sorted,
@@ -302,6 +254,7 @@ mod tests {
     use crate::progress::NoProgress;
     use crate::spatial::KdTree;
     use pointweave_testkit::shapes;
+    use spade::{DelaunayTriangulation, Point2, Triangulation};
 
     fn structures(points: &[Point3], k: usize) -> DelaunayNeighbourhoods {
         let nb = compute(&KdTree::new(points).unwrap(), Neighbourhood::Knn { k }, &NoProgress).unwrap();
