@@ -5,6 +5,12 @@ use rayon::prelude::*;
 use super::GraphError;
 use crate::neighbourhood::Neighbourhoods;
 
+/// The directed pair `a → b` as one sort key: row `a` first, then target `b`.
+#[inline]
+fn pair(a: u32, b: u32) -> u64 {
+    (u64::from(a) << 32) | u64::from(b)
+}
+
 /// An undirected simple graph on the vertices `0..len()` in CSR form: the neighbours of vertex
 /// `i` are `targets[offsets[i]..offsets[i + 1]]`, sorted ascending, without duplicates and
 /// without `i` itself. Every edge `{i, j}` is stored twice, once in each row.
@@ -20,7 +26,7 @@ impl CsrGraph {
     /// The undirected graph with the given edges on `vertices` vertices. Duplicate edges (in
     /// either direction) are merged and self-loops `{i, i}` are dropped.
     ///
-    /// Cost: `O(V + E log d)` with `d` the largest degree; rows are sorted in parallel, and the
+    /// Cost: a parallel sort of the `2E` directed pairs, then one pass; the
     /// result does not depend on the number of threads or on the order of `edges`.
     ///
     /// # Errors
@@ -36,102 +42,46 @@ impl CsrGraph {
             let vertex = if e[0] as usize >= vertices { e[0] } else { e[1] };
             return Err(GraphError::VertexOutOfRange { edge, vertex, vertices });
         }
-        let mut degree = vec![0usize; vertices];
-        for e in edges {
-            if e[0] != e[1] {
-                degree[e[0] as usize] += 1;
-                degree[e[1] as usize] += 1;
-            }
-        }
-        let mut offsets = Vec::with_capacity(vertices + 1);
-        offsets.push(0usize);
-        for d in &degree {
-            offsets.push(offsets.last().copied().unwrap_or(0) + d);
-        }
-        let mut fill = offsets[..vertices].to_vec();
-        let mut targets = vec![0u32; offsets[vertices]];
-        for e in edges {
-            if e[0] != e[1] {
-                let (a, b) = (e[0] as usize, e[1] as usize);
-                targets[fill[a]] = e[1];
-                fill[a] += 1;
-                targets[fill[b]] = e[0];
-                fill[b] += 1;
-            }
-        }
-        Ok(Self::sorted_dedup(offsets, targets))
+        let pairs: Vec<u64> =
+            edges.par_iter().filter(|e| e[0] != e[1]).flat_map_iter(|&[a, b]| [pair(a, b), pair(b, a)]).collect();
+        Ok(Self::from_pairs(vertices, pairs))
     }
 
     /// The undirected kNN (or ball) graph of a neighbourhood: `{i, j}` is an edge when `j` is a
     /// neighbour of `i` or `i` a neighbour of `j` (thesis §2.1, "undirected kNN graph").
     pub fn from_neighbourhoods(neighbourhoods: &Neighbourhoods) -> Self {
         let n = neighbourhoods.len();
-        let mut degree = vec![0usize; n];
-        for i in 0..n {
-            for &j in neighbourhoods.of(i) {
-                if j as usize != i {
-                    degree[i] += 1;
-                    degree[j as usize] += 1;
-                }
-            }
-        }
-        let mut offsets = Vec::with_capacity(n + 1);
-        offsets.push(0usize);
-        for d in &degree {
-            offsets.push(offsets.last().copied().unwrap_or(0) + d);
-        }
-        let mut fill = offsets[..n].to_vec();
-        let mut targets = vec![0u32; offsets[n]];
-        for i in 0..n {
-            for &j in neighbourhoods.of(i) {
-                if j as usize != i {
-                    targets[fill[i]] = j;
-                    fill[i] += 1;
-                    targets[fill[j as usize]] = i as u32;
-                    fill[j as usize] += 1;
-                }
-            }
-        }
-        Self::sorted_dedup(offsets, targets)
-    }
-
-    /// Sorts every row, removes duplicates and compacts.
-    fn sorted_dedup(offsets: Vec<usize>, mut targets: Vec<u32>) -> Self {
-        let n = offsets.len() - 1;
-        let mut rows: Vec<&mut [u32]> = Vec::with_capacity(n);
-        let mut rest: &mut [u32] = &mut targets;
-        for i in 0..n {
-            let (row, tail) = rest.split_at_mut(offsets[i + 1] - offsets[i]);
-            rows.push(row);
-            rest = tail;
-        }
-        let unique: Vec<usize> = rows
-            .par_iter_mut()
-            .with_min_len(1024)
-            .map(|row| {
-                row.sort_unstable();
-                let mut w = 0;
-                for r in 0..row.len() {
-                    if r == 0 || row[r] != row[w - 1] {
-                        row[w] = row[r];
-                        w += 1;
-                    }
-                }
-                w
+        let pairs: Vec<u64> = (0..n)
+            .into_par_iter()
+            .flat_map_iter(|i| {
+                neighbourhoods
+                    .of(i)
+                    .iter()
+                    .filter(move |&&j| j as usize != i)
+                    .flat_map(move |&j| [pair(i as u32, j), pair(j, i as u32)])
             })
             .collect();
-        let mut new_offsets = Vec::with_capacity(n + 1);
-        new_offsets.push(0);
-        let mut w = 0;
-        for i in 0..n {
-            let start = offsets[i];
-            targets.copy_within(start..start + unique[i], w);
-            w += unique[i];
-            new_offsets.push(w);
+        Self::from_pairs(n, pairs)
+    }
+
+    /// The graph of directed pairs `(row << 32) | target` (every edge in both directions, rows
+    /// `< vertices`): one parallel sort and a sequential pass, all memory accesses in order. (A
+    /// per-row scatter instead costs a cache miss per entry when the rows' targets are far apart,
+    /// as in a cloud in random order.)
+    fn from_pairs(vertices: usize, mut pairs: Vec<u64>) -> Self {
+        pairs.par_sort_unstable();
+        pairs.dedup();
+        let mut offsets = Vec::with_capacity(vertices + 1);
+        offsets.push(0usize);
+        let mut p = 0;
+        for v in 0..vertices as u64 {
+            while p < pairs.len() && pairs[p] >> 32 == v {
+                p += 1;
+            }
+            offsets.push(p);
         }
-        targets.truncate(w);
-        targets.shrink_to_fit();
-        Self { offsets: new_offsets, targets }
+        let targets = pairs.par_iter().map(|&x| x as u32).collect();
+        Self { offsets, targets }
     }
 
     /// Number of vertices.

@@ -6,13 +6,14 @@
 //! inside" is the predicate `(c − a) · (c − b) < 0` (Thales: `c` sees `ab` at an obtuse angle),
 //! evaluated on the candidates of a ball query around the midpoint; points on the sphere (the
 //! endpoints themselves, their exact duplicates, cocircular points) do not block. Edges are
-//! tested in parallel and returned in input order, so the result does not depend on the thread
-//! count. Cost: one ball query per edge.
+//! tested in parallel, in the Morton order of their first endpoint (memory locality), and
+//! returned in input order, so the result does not depend on the thread count or on the order of
+//! the points. Cost: one ball query per edge.
 
 use rayon::prelude::*;
 
 use super::GraphError;
-use crate::spatial::SpatialIndex;
+use crate::spatial::{morton, SpatialIndex};
 use crate::types::Point3;
 
 /// The edges of `edges` (pairs of indices into `points`) whose diametral ball contains no point
@@ -43,9 +44,17 @@ pub fn gabriel_subgraph(
         return Err(GraphError::VertexOutOfRange { edge, vertex, vertices });
     }
     let blocker_points = blockers.points();
-    let keep: Vec<bool> = edges
+    // Test the edges in the Morton order of their first endpoint: consecutive ball queries then
+    // touch the same part of the index (edges of a cloud in random order made every query a
+    // cache miss). The flags go back to input order, so the order only changes the speed.
+    let rank = morton::inverse(&morton::order(points));
+    let mut by_rank: Vec<(u32, u32)> =
+        edges.iter().enumerate().map(|(e, &[i, _])| (rank[i as usize], e as u32)).collect();
+    by_rank.par_sort_unstable();
+    let kept_in_rank_order: Vec<bool> = by_rank
         .par_iter()
-        .map_init(Vec::new, |out, &[i, j]| {
+        .map_init(Vec::new, |out, &(_, e)| {
+            let [i, j] = edges[e as usize];
             let (a, b) = (points[i as usize], points[j as usize]);
             let centre = (a + b) * 0.5;
             // A little beyond the radius so rounding cannot hide a blocker; the predicate decides.
@@ -57,6 +66,10 @@ pub fn gabriel_subgraph(
             })
         })
         .collect();
+    let mut keep = vec![false; edges.len()];
+    for (&(_, e), k) in by_rank.iter().zip(kept_in_rank_order) {
+        keep[e as usize] = k;
+    }
     Ok(edges.iter().zip(keep).filter(|(_, k)| *k).map(|(e, _)| *e).collect())
 }
 

@@ -344,10 +344,7 @@ pub fn compute(
         })
         .collect();
     let chunks = chunks.into_iter().collect::<Result<Vec<Chunk>, _>>()?;
-    let mut rank = vec![0u32; n];
-    for (r, &i) in order.iter().enumerate() {
-        rank[i as usize] = r as u32;
-    }
+    let rank = morton::inverse(&order);
     // The neighbours of point `i` as (chunk, range within the chunk's columns).
     let row_of = |i: usize| {
         let r = rank[i] as usize;

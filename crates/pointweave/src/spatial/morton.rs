@@ -91,6 +91,16 @@ pub fn order(points: &[Point3]) -> Vec<u32> {
     keyed.into_iter().map(|(_, i)| i).collect()
 }
 
+/// The inverse of a permutation such as [`order`]'s: `inverse(order)[order[r]] == r`, so for
+/// Morton order it gives each point's rank.
+pub fn inverse(order: &[u32]) -> Vec<u32> {
+    let mut rank = vec![0u32; order.len()];
+    for (r, &i) in order.iter().enumerate() {
+        rank[i as usize] = r as u32;
+    }
+    rank
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
