@@ -32,7 +32,7 @@ use rayon::prelude::*;
 use super::mst::{edge_key, forest_from_keys};
 use super::{GraphError, UnionFind, WeightedEdge};
 use crate::neighbourhood::Neighbourhoods;
-use crate::spatial::{KdTree, Neighbour, SpatialIndex};
+use crate::spatial::{morton, KdTree, Neighbour, SpatialIndex};
 use crate::types::Point3;
 
 /// A Euclidean minimum spanning tree (or forest, for an empty or one-point cloud).
@@ -91,9 +91,14 @@ pub fn euclidean_mst(points: &[Point3], candidates: &Neighbourhoods) -> Result<E
     }
     // Each undirected candidate once, as a sort key: from i's row when i < j, or when j < i and
     // i is not in j's row (halves the sort for mutual neighbours).
-    let keys: Vec<u128> = (0..n)
-        .into_par_iter()
-        .flat_map_iter(|i| {
+    // Rows visited in Morton order: the rows `j` looked up by the mutual-neighbour check are then
+    // those of points visited just before (in cache), not random ones. The keys are sorted, so
+    // the visiting order does not change the tree.
+    let order = morton::order(points);
+    let keys: Vec<u128> = order
+        .par_iter()
+        .flat_map_iter(|&i| {
+            let i = i as usize;
             let range = candidates.offsets[i]..candidates.offsets[i + 1];
             candidates.indices[range.clone()]
                 .iter()
