@@ -35,6 +35,7 @@
 
 pub mod graph;
 pub mod io;
+pub mod laplacian;
 pub mod linalg;
 pub mod local_delaunay;
 pub mod mesh;

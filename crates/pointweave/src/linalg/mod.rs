@@ -3,7 +3,11 @@
 //! * [`eigen3`]: closed-form eigen decomposition of symmetric 3x3 matrices, the kernel of PCA
 //!   normals (one call per point, so it must be fast and robust for every input, including
 //!   repeated eigenvalues, rank-deficient and zero matrices).
+//! * [`sparse`]: CSR sparse matrices (plain data, parallel matrix–vector product), the form in
+//!   which `laplacian` builds its matrices.
 
 pub mod eigen3;
+pub mod sparse;
 
 pub use eigen3::{symmetric_eigen3, symmetric_eigen3_jacobi, symmetric_eigenvalues3, SymmetricEigen3};
+pub use sparse::{CsrMatrix, SparseError};

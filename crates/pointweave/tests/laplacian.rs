@@ -1,0 +1,151 @@
+//! Integration tests of the discrete Laplacians (ALGORITHMS.md §3.1–§3.4) on meshes: ordered
+//! 1-rings, row sums, symmetry of the uniform and cotangent matrices, linear reproduction by mean
+//! value, shape-preserving and cotangent weights on a planar mesh, and named errors.
+
+use pointweave::laplacian::{
+    laplacian, laplacian_rows, LaplacianError, Normalization, StencilError, Stencils, WeightKind,
+};
+use pointweave::TriMesh;
+use pointweave_testkit::{meshes, Rng};
+
+/// `grid_disc(n, n)` with the interior vertices moved by up to 0.3 cells (no triangle flips).
+fn jittered_grid(n: usize, seed: u64) -> TriMesh {
+    let mut mesh = meshes::grid_disc(n, n);
+    let mut rng = Rng::new(seed);
+    let h = 1.0 / n as f64;
+    for p in &mut mesh.vertices {
+        if p.x > 0.0 && p.x < 1.0 && p.y > 0.0 && p.y < 1.0 {
+            p.x += rng.range(-0.3, 0.3) * h;
+            p.y += rng.range(-0.3, 0.3) * h;
+        }
+    }
+    mesh
+}
+
+fn interior(mesh: &TriMesh, rings: &Stencils) -> Vec<bool> {
+    (0..mesh.vertices.len()).map(|i| rings.closed[i]).collect()
+}
+
+#[test]
+fn mesh_one_rings_are_counter_clockwise_closed_inside_and_open_on_the_boundary() {
+    let mesh = meshes::grid_disc(3, 3);
+    let rings = Stencils::mesh_one_rings(&mesh).unwrap();
+    assert!(rings.ordered);
+    for v in 0..mesh.vertices.len() {
+        let p = mesh.vertices[v];
+        let on_boundary = p.x == 0.0 || p.x == 1.0 || p.y == 0.0 || p.y == 1.0;
+        assert_eq!(rings.closed[v], !on_boundary, "vertex {v}");
+        let ring = rings.of(v);
+        let pairs = if rings.closed[v] { ring.len() } else { ring.len() - 1 };
+        for j in 0..pairs {
+            let (a, b) = (mesh.vertices[ring[j] as usize] - p, mesh.vertices[ring[(j + 1) % ring.len()] as usize] - p);
+            assert!(a.cross(b).z > 0.0, "vertex {v}: {ring:?} not counter-clockwise");
+        }
+    }
+    // Interior vertex (1, 1) of the 3 x 3 grid has six neighbours.
+    assert_eq!(rings.of(5).len(), 6);
+    let sphere = meshes::icosphere(2);
+    let rings = Stencils::mesh_one_rings(&sphere).unwrap();
+    assert!(rings.closed.iter().all(|&c| c));
+    assert!((0..sphere.vertices.len()).all(|v| (5..=6).contains(&rings.of(v).len())));
+    assert!(matches!(Stencils::mesh_one_rings(&meshes::bowtie()), Err(LaplacianError::NonManifoldVertex { .. })));
+    let flipped = meshes::with_flipped_face(&sphere, 3);
+    assert!(matches!(Stencils::mesh_one_rings(&flipped), Err(LaplacianError::NonManifoldVertex { .. })));
+}
+
+/// Row sums vanish, the unnormalized diagonal is the weight sum, the normalized one is 1, and
+/// on a mesh (a symmetric neighbour relation) the uniform and cotangent `L^u` are symmetric
+/// (`D − A` for uniform weights).
+#[test]
+fn row_sums_vanish_and_symmetric_weights_give_symmetric_matrices() {
+    for mesh in [jittered_grid(12, 1), meshes::icosphere(3)] {
+        let rings = Stencils::mesh_one_rings(&mesh).unwrap();
+        let wanted = interior(&mesh, &rings);
+        for kind in WeightKind::ALL {
+            for normalization in [Normalization::Unnormalized, Normalization::RowNormalized] {
+                let l = if kind == WeightKind::ShapePreserving {
+                    laplacian_rows(&mesh.vertices, &rings, kind, normalization, &wanted).unwrap()
+                } else {
+                    laplacian(&mesh.vertices, &rings, kind, normalization).unwrap()
+                };
+                l.matrix.validate().unwrap();
+                for (i, s) in l.matrix.row_sums().iter().enumerate() {
+                    assert!(s.abs() < 1e-12 * l.matrix.get(i, i).abs().max(1.0), "{kind:?} row {i}: {s}");
+                }
+                if normalization == Normalization::RowNormalized {
+                    assert!((0..l.matrix.rows()).all(|i| l.matrix.row(i).0.is_empty() || l.matrix.get(i, i) == 1.0));
+                }
+                if normalization == Normalization::Unnormalized
+                    && matches!(kind, WeightKind::Uniform | WeightKind::Cotangent)
+                {
+                    let symmetric = (0..l.matrix.rows()).all(|i| {
+                        let (cols, vals) = l.matrix.row(i);
+                        cols.iter()
+                            .zip(vals)
+                            .all(|(&j, &v)| (l.matrix.get(j as usize, i) - v).abs() <= 1e-12 * v.abs().max(1.0))
+                    });
+                    assert!(symmetric, "{kind:?} L^u not symmetric");
+                }
+                if kind.always_positive() {
+                    assert_eq!(l.negative_weights, 0, "{kind:?}");
+                }
+            }
+        }
+        let uniform = laplacian(&mesh.vertices, &rings, WeightKind::Uniform, Normalization::Unnormalized).unwrap();
+        assert!((0..mesh.vertices.len()).all(|v| uniform.matrix.get(v, v) == rings.of(v).len() as f64));
+    }
+}
+
+/// ALGORITHMS.md §3.4 linear reproduction on a planar mesh: affine functions are in the
+/// kernel of the interior rows for mean value, shape-preserving and cotangent weights (to
+/// 1e-12), not for uniform and reciprocal ones.
+#[test]
+fn affine_functions_are_harmonic_at_interior_vertices_of_a_planar_mesh() {
+    let mesh = jittered_grid(16, 2);
+    let rings = Stencils::mesh_one_rings(&mesh).unwrap();
+    let wanted = interior(&mesh, &rings);
+    let f: Vec<f64> = mesh.vertices.iter().map(|p| 2.0 * p.x - 3.0 * p.y + 0.5).collect();
+    for kind in WeightKind::ALL {
+        let l = laplacian_rows(&mesh.vertices, &rings, kind, Normalization::RowNormalized, &wanted).unwrap();
+        let worst = l.matrix.mul_vec(&f).iter().map(|v| v.abs()).fold(0.0, f64::max);
+        if matches!(kind, WeightKind::Uniform | WeightKind::Reciprocal) {
+            assert!(worst > 1e-4, "{kind:?}: {worst}");
+        } else {
+            assert!(worst < 1e-12, "{kind:?}: {worst}");
+        }
+    }
+}
+
+#[test]
+fn unordered_stencils_and_bad_input_are_named_errors() {
+    let mesh = jittered_grid(4, 3);
+    let nb = pointweave::neighbourhood::Neighbourhoods {
+        offsets: (0..=mesh.vertices.len()).map(|i| 2 * i).collect(),
+        indices: (0..mesh.vertices.len()).flat_map(|i| [((i + 1) % 25) as u32, ((i + 2) % 25) as u32]).collect(),
+        distances: vec![1.0; 2 * mesh.vertices.len()],
+    };
+    let unordered = Stencils::from_neighbourhoods(&nb);
+    assert_eq!(
+        laplacian(&mesh.vertices, &unordered, WeightKind::MeanValue, Normalization::RowNormalized),
+        Err(LaplacianError::NeedsOrder { kind: WeightKind::MeanValue })
+    );
+    laplacian(&mesh.vertices, &unordered, WeightKind::Reciprocal, Normalization::RowNormalized).unwrap();
+    let rings = Stencils::mesh_one_rings(&mesh).unwrap();
+    // Shape-preserving on every row fails at a boundary vertex, naming it.
+    let err = laplacian(&mesh.vertices, &rings, WeightKind::ShapePreserving, Normalization::RowNormalized).unwrap_err();
+    assert!(matches!(err, LaplacianError::Stencil { point: 0, source: StencilError::NeedsClosedRing { .. } }), "{err}");
+    let mut nan = mesh.vertices.clone();
+    nan[7].y = f64::NAN;
+    assert_eq!(
+        laplacian(&nan, &rings, WeightKind::Uniform, Normalization::Unnormalized),
+        Err(LaplacianError::NonFinite { point: 7 })
+    );
+    let mut dup = mesh.vertices.clone();
+    dup[6] = dup[5];
+    let err = laplacian(&dup, &rings, WeightKind::Reciprocal, Normalization::Unnormalized).unwrap_err();
+    assert!(matches!(err, LaplacianError::Stencil { source: StencilError::CoincidentNeighbour { .. }, .. }), "{err}");
+    assert!(matches!(
+        laplacian(&mesh.vertices[..3], &rings, WeightKind::Uniform, Normalization::Unnormalized),
+        Err(LaplacianError::LengthMismatch { .. })
+    ));
+}
