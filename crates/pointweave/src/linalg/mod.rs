@@ -5,9 +5,13 @@
 //!   repeated eigenvalues, rank-deficient and zero matrices).
 //! * [`sparse`]: CSR sparse matrices (plain data, parallel matrix–vector product), the form in
 //!   which `laplacian` builds its matrices.
+//! * [`krylov`]: Jacobi-preconditioned conjugate gradients (SPD) and BiCGSTAB (nonsymmetric),
+//!   deterministic for any thread count, reporting iterations, residual and breakdowns.
 
 pub mod eigen3;
+pub mod krylov;
 pub mod sparse;
 
 pub use eigen3::{symmetric_eigen3, symmetric_eigen3_jacobi, symmetric_eigenvalues3, SymmetricEigen3};
+pub use krylov::{bicgstab, conjugate_gradient, IterativeParams, IterativeSolution};
 pub use sparse::{CsrMatrix, SparseError};

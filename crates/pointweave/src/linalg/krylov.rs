@@ -1,0 +1,331 @@
+//! Krylov solvers on [`CsrMatrix`]: Jacobi-preconditioned conjugate gradients for symmetric
+//! positive definite systems and Jacobi-preconditioned BiCGSTAB for nonsymmetric ones (the
+//! convex-combination systems of chapters 3, 6 and 7 are M-matrices, BiCGSTAB's home ground;
+//! ALGORITHMS.md §2.6, §3.5).
+//!
+//! Both are deterministic whatever the thread count: the matrix–vector product is row-parallel
+//! with each row summed in column order, and every dot product is summed over fixed chunks in
+//! order. They stop when the relative residual `‖b − A x‖ / ‖b‖` is at most `tolerance` (checked
+//! on the true residual at the end, not only on the recurrence) or after `max_iterations`, and
+//! say which in the returned [`IterativeSolution`], never by panicking.
+
+use rayon::prelude::*;
+
+use super::CsrMatrix;
+
+/// Values per chunk of a deterministic parallel dot product.
+const DOT_CHUNK: usize = 4096;
+
+/// Stopping rule of the iterative solvers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IterativeParams {
+    /// Target relative residual `‖b − A x‖ / ‖b‖`. Default `1e-10`.
+    pub tolerance: f64,
+    /// Iteration limit; `None` is `max(100, 2n)`.
+    pub max_iterations: Option<usize>,
+}
+
+impl Default for IterativeParams {
+    fn default() -> Self {
+        IterativeParams { tolerance: 1e-10, max_iterations: None }
+    }
+}
+
+/// The result of an iterative solve.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IterativeSolution {
+    /// The approximate solution.
+    pub x: Vec<f64>,
+    /// Iterations done.
+    pub iterations: usize,
+    /// The true relative residual `‖b − A x‖ / ‖b‖` of `x` (0 for `b = 0`).
+    pub relative_residual: f64,
+    /// Whether `relative_residual ≤ tolerance`.
+    pub converged: bool,
+    /// Why the iteration stopped early without converging (a zero pivot of the recurrence, a
+    /// zero diagonal entry), if it did.
+    pub breakdown: Option<&'static str>,
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let partial: Vec<f64> = a
+        .par_chunks(DOT_CHUNK)
+        .zip(b.par_chunks(DOT_CHUNK))
+        .map(|(x, y)| x.iter().zip(y).map(|(p, q)| p * q).sum::<f64>())
+        .collect();
+    partial.iter().sum()
+}
+
+fn norm(a: &[f64]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// `y += alpha x`.
+fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
+    y.par_iter_mut().zip(x).with_min_len(DOT_CHUNK).for_each(|(yi, xi)| *yi += alpha * xi);
+}
+
+fn residual(a: &CsrMatrix, x: &[f64], b: &[f64]) -> Vec<f64> {
+    a.mul_vec(x).iter().zip(b).map(|(ax, bi)| bi - ax).collect()
+}
+
+/// The inverse diagonal (Jacobi preconditioner), or the first row without a usable diagonal.
+fn inverse_diagonal(a: &CsrMatrix) -> Result<Vec<f64>, usize> {
+    (0..a.rows())
+        .map(|i| {
+            let d = a.get(i, i);
+            if d != 0.0 && d.is_finite() {
+                Ok(1.0 / d)
+            } else {
+                Err(i)
+            }
+        })
+        .collect()
+}
+
+fn finish(
+    a: &CsrMatrix,
+    b: &[f64],
+    x: Vec<f64>,
+    iterations: usize,
+    tolerance: f64,
+    breakdown: Option<&'static str>,
+) -> IterativeSolution {
+    let bn = norm(b);
+    let relative_residual = if bn == 0.0 { norm(&residual(a, &x, b)) } else { norm(&residual(a, &x, b)) / bn };
+    let converged = relative_residual <= tolerance;
+    IterativeSolution {
+        x,
+        iterations,
+        relative_residual,
+        converged,
+        breakdown: if converged { None } else { breakdown },
+    }
+}
+
+/// Solves `A x = b` for a symmetric positive definite `A` by conjugate gradients with the Jacobi
+/// preconditioner, from `x0` (zero when `None`).
+///
+/// # Panics
+/// If `A` is not square or the vector lengths differ from its size (caller bugs).
+pub fn conjugate_gradient(a: &CsrMatrix, b: &[f64], x0: Option<&[f64]>, params: &IterativeParams) -> IterativeSolution {
+    let n = a.rows();
+    assert!(a.cols == n && b.len() == n && x0.is_none_or(|x| x.len() == n), "dimensions");
+    let max_iterations = params.max_iterations.unwrap_or((2 * n).max(100));
+    let mut x = x0.map_or_else(|| vec![0.0; n], <[f64]>::to_vec);
+    let Ok(inv_diag) = inverse_diagonal(a) else {
+        return finish(a, b, x, 0, params.tolerance, Some("zero diagonal entry"));
+    };
+    let bn = norm(b);
+    if bn == 0.0 {
+        return finish(a, b, vec![0.0; n], 0, params.tolerance, None);
+    }
+    let mut r = residual(a, &x, b);
+    let mut z: Vec<f64> = r.iter().zip(&inv_diag).map(|(ri, di)| ri * di).collect();
+    let mut p = z.clone();
+    let mut rz = dot(&r, &z);
+    for it in 0..max_iterations {
+        if norm(&r) <= params.tolerance * bn {
+            return finish(a, b, x, it, params.tolerance, None);
+        }
+        let ap = a.mul_vec(&p);
+        let pap = dot(&p, &ap);
+        if pap <= 0.0 || !pap.is_finite() {
+            return finish(a, b, x, it, params.tolerance, Some("p·Ap ≤ 0: the matrix is not positive definite"));
+        }
+        let alpha = rz / pap;
+        axpy(alpha, &p, &mut x);
+        axpy(-alpha, &ap, &mut r);
+        z.par_iter_mut().zip(&r).zip(&inv_diag).with_min_len(DOT_CHUNK).for_each(|((zi, ri), di)| *zi = ri * di);
+        let rz_next = dot(&r, &z);
+        let beta = rz_next / rz;
+        rz = rz_next;
+        p.par_iter_mut().zip(&z).with_min_len(DOT_CHUNK).for_each(|(pi, zi)| *pi = zi + beta * *pi);
+    }
+    finish(a, b, x, max_iterations, params.tolerance, Some("iteration limit"))
+}
+
+/// Solves `A x = b` for a general square `A` by BiCGSTAB (van der Vorst) with the Jacobi
+/// preconditioner, from `x0` (zero when `None`).
+///
+/// # Panics
+/// If `A` is not square or the vector lengths differ from its size (caller bugs).
+pub fn bicgstab(a: &CsrMatrix, b: &[f64], x0: Option<&[f64]>, params: &IterativeParams) -> IterativeSolution {
+    let n = a.rows();
+    assert!(a.cols == n && b.len() == n && x0.is_none_or(|x| x.len() == n), "dimensions");
+    let max_iterations = params.max_iterations.unwrap_or((2 * n).max(100));
+    let mut x = x0.map_or_else(|| vec![0.0; n], <[f64]>::to_vec);
+    let Ok(inv_diag) = inverse_diagonal(a) else {
+        return finish(a, b, x, 0, params.tolerance, Some("zero diagonal entry"));
+    };
+    let bn = norm(b);
+    if bn == 0.0 {
+        return finish(a, b, vec![0.0; n], 0, params.tolerance, None);
+    }
+    let precondition = |v: &[f64]| -> Vec<f64> { v.iter().zip(&inv_diag).map(|(vi, di)| vi * di).collect() };
+    let mut r = residual(a, &x, b);
+    let r_hat = r.clone();
+    let (mut rho, mut alpha, mut omega) = (1.0f64, 1.0f64, 1.0f64);
+    let mut v = vec![0.0; n];
+    let mut p = vec![0.0; n];
+    for it in 0..max_iterations {
+        if norm(&r) <= params.tolerance * bn {
+            return finish(a, b, x, it, params.tolerance, None);
+        }
+        let rho_next = dot(&r_hat, &r);
+        if rho_next == 0.0 || omega == 0.0 {
+            return finish(a, b, x, it, params.tolerance, Some("BiCGSTAB breakdown (rho or omega is 0)"));
+        }
+        let beta = (rho_next / rho) * (alpha / omega);
+        rho = rho_next;
+        p.par_iter_mut()
+            .zip(&r)
+            .zip(&v)
+            .with_min_len(DOT_CHUNK)
+            .for_each(|((pi, ri), vi)| *pi = ri + beta * (*pi - omega * vi));
+        let p_hat = precondition(&p);
+        v = a.mul_vec(&p_hat);
+        let rv = dot(&r_hat, &v);
+        if rv == 0.0 {
+            return finish(a, b, x, it, params.tolerance, Some("BiCGSTAB breakdown (r̂·v is 0)"));
+        }
+        alpha = rho / rv;
+        let s: Vec<f64> = r.iter().zip(&v).map(|(ri, vi)| ri - alpha * vi).collect();
+        if norm(&s) <= params.tolerance * bn {
+            axpy(alpha, &p_hat, &mut x);
+            return finish(a, b, x, it + 1, params.tolerance, None);
+        }
+        let s_hat = precondition(&s);
+        let t = a.mul_vec(&s_hat);
+        let tt = dot(&t, &t);
+        omega = if tt == 0.0 { 0.0 } else { dot(&t, &s) / tt };
+        axpy(alpha, &p_hat, &mut x);
+        axpy(omega, &s_hat, &mut x);
+        r = s.iter().zip(&t).map(|(si, ti)| si - omega * ti).collect();
+    }
+    finish(a, b, x, max_iterations, params.tolerance, Some("iteration limit"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pointweave_testkit::Rng;
+
+    /// Dense Gaussian elimination with partial pivoting: the reference.
+    fn dense_solve(a: &CsrMatrix, b: &[f64]) -> Vec<f64> {
+        let n = a.rows();
+        let mut m: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| a.get(i, j)).chain([b[i]]).collect()).collect();
+        for c in 0..n {
+            let p = (c..n).max_by(|&x, &y| m[x][c].abs().total_cmp(&m[y][c].abs())).unwrap();
+            m.swap(c, p);
+            for r in c + 1..n {
+                let f = m[r][c] / m[c][c];
+                for k in c..=n {
+                    m[r][k] -= f * m[c][k];
+                }
+            }
+        }
+        let mut x = vec![0.0; n];
+        for r in (0..n).rev() {
+            x[r] = (m[r][n] - (r + 1..n).map(|k| m[r][k] * x[k]).sum::<f64>()) / m[r][r];
+        }
+        x
+    }
+
+    /// A random graph Laplacian plus a positive diagonal (SPD), or a row-normalized convex
+    /// combination system `I − W` with a random share of rows touching the fixed boundary
+    /// (a nonsymmetric M-matrix).
+    fn system(rng: &mut Rng, n: usize, symmetric: bool) -> CsrMatrix {
+        let mut rows: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
+        for i in 0..n {
+            for _ in 0..3 {
+                let j = rng.below(n);
+                if j != i {
+                    let w = rng.range(0.1, 2.0);
+                    rows[i].push((j as u32, -w));
+                    if symmetric {
+                        rows[j].push((i as u32, -w));
+                    }
+                }
+            }
+        }
+        for (i, row) in rows.iter_mut().enumerate() {
+            let off: f64 = row.iter().map(|e| -e.1).sum();
+            if symmetric {
+                row.push((i as u32, off + rng.range(0.01, 1.0)));
+            } else {
+                // Normalize to a convex combination; a third of the rows also lean on the boundary.
+                let boundary = if i % 3 == 0 { rng.range(0.1, 1.0) } else { 0.0 };
+                let scale = 1.0 / (off + boundary).max(1e-300);
+                for e in row.iter_mut() {
+                    e.1 *= scale;
+                }
+                row.push((i as u32, 1.0));
+            }
+        }
+        CsrMatrix::from_rows(n, rows).unwrap()
+    }
+
+    #[test]
+    fn both_solvers_agree_with_dense_elimination() {
+        let mut rng = Rng::new(41);
+        for case in 0..40 {
+            let n = 5 + rng.below(120);
+            let symmetric = case % 2 == 0;
+            let a = system(&mut rng, n, symmetric);
+            let b: Vec<f64> = (0..n).map(|_| rng.range(-1.0, 1.0)).collect();
+            let want = dense_solve(&a, &b);
+            let scale = want.iter().map(|v| v.abs()).fold(1e-300, f64::max);
+            let params = IterativeParams::default();
+            let mut runs = vec![("bicgstab", bicgstab(&a, &b, None, &params))];
+            if symmetric {
+                runs.push(("cg", conjugate_gradient(&a, &b, None, &params)));
+            }
+            for (name, s) in runs {
+                assert!(s.converged, "case {case} {name}: {s:?}");
+                let err = s.x.iter().zip(&want).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max) / scale;
+                assert!(err < 1e-7, "case {case} {name}: error {err}, residual {}", s.relative_residual);
+            }
+        }
+    }
+
+    #[test]
+    fn limits_and_breakdowns_are_reported_not_panicked() {
+        let mut rng = Rng::new(42);
+        let a = system(&mut rng, 200, true);
+        let b: Vec<f64> = (0..200).map(|_| rng.range(-1.0, 1.0)).collect();
+        let few = IterativeParams { tolerance: 1e-14, max_iterations: Some(2) };
+        let s = conjugate_gradient(&a, &b, None, &few);
+        assert!(!s.converged && s.iterations == 2 && s.breakdown == Some("iteration limit"), "{s:?}");
+        let s = bicgstab(&a, &b, None, &few);
+        assert!(!s.converged && s.breakdown.is_some(), "{s:?}");
+        // Zero right-hand side: x = 0 at once.
+        let s = bicgstab(&a, &vec![0.0; 200], None, &IterativeParams::default());
+        assert!(s.converged && s.x.iter().all(|&v| v == 0.0));
+        // A zero diagonal entry is named as the reason.
+        let z = CsrMatrix::from_rows(2, vec![vec![(1, 1.0)], vec![(0, 1.0), (1, 1.0)]]).unwrap();
+        let s = bicgstab(&z, &[1.0, 1.0], None, &IterativeParams::default());
+        assert_eq!(s.breakdown, Some("zero diagonal entry"));
+        // Indefinite: CG says so.
+        let ind = CsrMatrix::from_rows(2, vec![vec![(0, 1.0)], vec![(1, -1.0)]]).unwrap();
+        let s = conjugate_gradient(&ind, &[1.0, 1.0], None, &IterativeParams::default());
+        assert!(!s.converged && s.breakdown.is_some_and(|m| m.contains("positive definite")), "{s:?}");
+    }
+
+    #[test]
+    fn results_do_not_depend_on_the_thread_count() {
+        let mut rng = Rng::new(43);
+        let a = system(&mut rng, 30_000, false);
+        let b: Vec<f64> = (0..30_000).map(|_| rng.range(-1.0, 1.0)).collect();
+        let solve = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| bicgstab(&a, &b, None, &IterativeParams::default()))
+        };
+        let (one, three) = (solve(1), solve(3));
+        assert!(one.converged);
+        assert_eq!(one, three);
+    }
+}
