@@ -218,10 +218,12 @@ mod tests {
         for c in 0..n {
             let p = (c..n).max_by(|&x, &y| m[x][c].abs().total_cmp(&m[y][c].abs())).unwrap();
             m.swap(c, p);
-            for r in c + 1..n {
-                let f = m[r][c] / m[c][c];
-                for k in c..=n {
-                    m[r][k] -= f * m[c][k];
+            let (top, rest) = m.split_at_mut(c + 1);
+            let pivot = &top[c];
+            for row in rest {
+                let f = row[c] / pivot[c];
+                for (x, p) in row[c..].iter_mut().zip(&pivot[c..]) {
+                    *x -= f * p;
                 }
             }
         }
