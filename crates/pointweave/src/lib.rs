@@ -41,6 +41,7 @@ pub mod local_delaunay;
 pub mod mesh;
 pub mod neighbourhood;
 pub mod normals;
+pub mod param;
 pub mod progress;
 pub mod spatial;
 pub mod types;

@@ -1,0 +1,297 @@
+//! Convex combination maps (thesis chapter 3; ALGORITHMS.md §3.3–§3.6): fixed points (a
+//! boundary loop on a convex border) and every free point the weighted average of its
+//! neighbours, `u_i = Σ_j λ_ij u_j` with `λ_ij = w_ij / Σ_k w_ik`.
+//!
+//! * [`border`]: border maps (circle or square; uniform, chord-length or centripetal spacing).
+//! * [`convex_combination_map`]: the interior solve, with the checks of §3.3 before it: every
+//!   free point must be *boundary connected* (a directed path through the stencils to a fixed
+//!   point; otherwise the matrix is singular, and the error names the smallest point that is
+//!   not), and weights must be positive unless negative ones (cotangent) are explicitly allowed.
+//!   The system `(I − W_II) U_I = W_IB U_B` is one matrix for both coordinates.
+//! * [`flipped_triangles`]: the triangles of a mesh whose image is reversed or degenerate.
+//!
+//! The theorems the tests check (§3.4): the maximum principle (every free image in the convex
+//! hull of the fixed ones); Floater's injectivity for meshes (positive weights, boundary onto a
+//! convex polygon, no dividing edge: no flipped triangle); linear reproduction (a planar mesh
+//! whose boundary is fixed at its own positions is reproduced by mean value, shape-preserving
+//! and cotangent weights); and a component attached at two points collapsing onto a segment.
+//!
+//! Solver: Jacobi-preconditioned BiCGSTAB (`linalg::krylov`) from the barycentre of the fixed
+//! images, to a relative residual of `1e-12`; the report says what was used. (The sparse direct
+//! LU of DESIGN.md comes with the faer solvers; until then this is the only path.)
+
+pub mod border;
+
+use std::time::Instant;
+
+pub use border::{border_positions, BorderError, BorderShape, Spacing};
+
+use crate::laplacian::{laplacian_rows, LaplacianError, Normalization, Stencils, WeightKind};
+use crate::linalg::{bicgstab, CsrMatrix, IterativeParams};
+use crate::types::Point3;
+
+/// Options of [`convex_combination_map`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConvexMapParams {
+    /// The weights. Default mean value (positive, linearly reproducing).
+    pub weights: WeightKind,
+    /// Accept negative weights (cotangent weights on obtuse triangles); the map is then no
+    /// longer a convex combination and may fold. Default `false`: they are an error.
+    pub allow_negative_weights: bool,
+    /// Stopping rule of the iterative solve. Default relative residual `1e-12`.
+    pub solver: IterativeParams,
+}
+
+impl Default for ConvexMapParams {
+    fn default() -> Self {
+        ConvexMapParams {
+            weights: WeightKind::MeanValue,
+            allow_negative_weights: false,
+            solver: IterativeParams { tolerance: 1e-12, max_iterations: None },
+        }
+    }
+}
+
+/// Why a convex combination map could not be computed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ParamError {
+    /// The weights or the matrix could not be built.
+    #[error(transparent)]
+    Laplacian(#[from] LaplacianError),
+    /// Fixed indices and positions differ in number.
+    #[error("{fixed} fixed points but {positions} positions")]
+    FixedCount {
+        /// Number of fixed indices.
+        fixed: usize,
+        /// Number of positions.
+        positions: usize,
+    },
+    /// A fixed index is out of range or repeated.
+    #[error("fixed entry {position} (point {point}) is out of range or repeated")]
+    BadFixed {
+        /// Position in the fixed list.
+        position: usize,
+        /// The point.
+        point: u32,
+    },
+    /// A fixed position is NaN or infinite.
+    #[error("fixed point {point} has a non-finite position")]
+    NonFinitePosition {
+        /// The point.
+        point: u32,
+    },
+    /// A free point with no directed path to a fixed point: the system is singular.
+    #[error(
+        "point {point} is not boundary connected: no chain of neighbours leads from it to a fixed point ({count} such points)"
+    )]
+    NotBoundaryConnected {
+        /// The smallest such point.
+        point: usize,
+        /// How many there are.
+        count: usize,
+    },
+    /// Negative weights where a convex combination is required.
+    #[error("{} weights are negative at point {point} ({count} negative weights in all); they do not give a convex combination (allow them explicitly to use them anyway)", kind.name())]
+    NegativeWeights {
+        /// The first point with a negative weight.
+        point: usize,
+        /// How many negative weights.
+        count: usize,
+        /// The weight kind.
+        kind: WeightKind,
+    },
+    /// The iterative solve did not reach its tolerance.
+    #[error("the solve stopped at relative residual {residual:e} after {iterations} iterations ({reason})")]
+    NotConverged {
+        /// Relative residual reached.
+        residual: f64,
+        /// Iterations done.
+        iterations: usize,
+        /// Why it stopped.
+        reason: &'static str,
+    },
+}
+
+/// What the solve used and reached.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct SolveReport {
+    /// The method.
+    pub method: &'static str,
+    /// Unknowns (free points).
+    pub unknowns: usize,
+    /// Stored entries of the system matrix.
+    pub nonzeros: usize,
+    /// Iterations for the u and v coordinates.
+    pub iterations: [usize; 2],
+    /// The larger relative residual of the two solves.
+    pub relative_residual: f64,
+    /// Wall time of assembly and solve, seconds.
+    pub seconds: f64,
+}
+
+/// A convex combination map.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConvexMap {
+    /// Parameter position of every point (fixed points at their given positions).
+    pub uv: Vec<[f64; 2]>,
+    /// The solve.
+    pub solve: SolveReport,
+    /// Negative weights used (only with `allow_negative_weights`).
+    pub negative_weights: usize,
+}
+
+/// The convex combination map of `points` over `stencils` with the points `fixed[k]` at
+/// `positions[k]` (module docs).
+///
+/// # Errors
+/// [`ParamError`]: inconsistent fixed data, weights that cannot be built (naming the point), a
+/// free point that is not boundary connected, negative weights unless allowed, or a solve that
+/// does not converge.
+pub fn convex_combination_map(
+    points: &[Point3],
+    stencils: &Stencils,
+    fixed: &[u32],
+    positions: &[[f64; 2]],
+    params: &ConvexMapParams,
+) -> Result<ConvexMap, ParamError> {
+    let start = Instant::now();
+    let n = points.len();
+    if fixed.len() != positions.len() {
+        return Err(ParamError::FixedCount { fixed: fixed.len(), positions: positions.len() });
+    }
+    // Position of each point among the fixed (u32::MAX: free).
+    let mut fixed_slot = vec![u32::MAX; n];
+    for (k, &p) in fixed.iter().enumerate() {
+        if p as usize >= n || fixed_slot[p as usize] != u32::MAX {
+            return Err(ParamError::BadFixed { position: k, point: p });
+        }
+        if !positions[k].iter().all(|c| c.is_finite()) {
+            return Err(ParamError::NonFinitePosition { point: p });
+        }
+        fixed_slot[p as usize] = k as u32;
+    }
+    let free: Vec<bool> = fixed_slot.iter().map(|&s| s == u32::MAX).collect();
+    let l = laplacian_rows(points, stencils, params.weights, Normalization::RowNormalized, &free)?;
+    if l.negative_weights > 0 && !params.allow_negative_weights {
+        let point = (0..n)
+            .find(|&i| {
+                let (cols, vals) = l.matrix.row(i);
+                cols.iter().zip(vals).any(|(&j, &v)| j as usize != i && v > 0.0)
+            })
+            .unwrap_or(0);
+        return Err(ParamError::NegativeWeights { point, count: l.negative_weights, kind: params.weights });
+    }
+    check_boundary_connected(stencils, &free)?;
+    // Renumber the free points 0..m and split each row into the system and the right-hand side.
+    let mut unknown = vec![u32::MAX; n];
+    let mut free_points = Vec::new();
+    for i in (0..n).filter(|&i| free[i]) {
+        unknown[i] = free_points.len() as u32;
+        free_points.push(i);
+    }
+    let m = free_points.len();
+    let mut rhs = [vec![0.0; m], vec![0.0; m]];
+    let rows = free_points.iter().enumerate().map(|(r, &i)| {
+        let (cols, vals) = l.matrix.row(i);
+        let mut row = Vec::with_capacity(cols.len());
+        for (&j, &v) in cols.iter().zip(vals) {
+            let j = j as usize;
+            if free[j] {
+                row.push((unknown[j], v));
+            } else {
+                let q = positions[fixed_slot[j] as usize];
+                rhs[0][r] -= v * q[0];
+                rhs[1][r] -= v * q[1];
+            }
+        }
+        row
+    });
+    let a = CsrMatrix::from_rows(m, rows.collect::<Vec<_>>()).expect("renumbered columns are in range");
+    let centre = positions.iter().fold([0.0, 0.0], |c, q| [c[0] + q[0], c[1] + q[1]]);
+    let k = positions.len().max(1) as f64;
+    let mut uv: Vec<[f64; 2]> = (0..n)
+        .map(|i| if free[i] { [centre[0] / k, centre[1] / k] } else { positions[fixed_slot[i] as usize] })
+        .collect();
+    let mut iterations = [0; 2];
+    let mut residual = 0.0f64;
+    for c in 0..2 {
+        let x0 = vec![centre[c] / k; m];
+        let s = bicgstab(&a, &rhs[c], Some(&x0), &params.solver);
+        if !s.converged {
+            return Err(ParamError::NotConverged {
+                residual: s.relative_residual,
+                iterations: s.iterations,
+                reason: s.breakdown.unwrap_or("tolerance not reached"),
+            });
+        }
+        iterations[c] = s.iterations;
+        residual = residual.max(s.relative_residual);
+        for (r, &i) in free_points.iter().enumerate() {
+            uv[i][c] = s.x[r];
+        }
+    }
+    let solve = SolveReport {
+        method: "bicgstab (Jacobi)",
+        unknowns: m,
+        nonzeros: a.nnz(),
+        iterations,
+        relative_residual: residual,
+        seconds: start.elapsed().as_secs_f64(),
+    };
+    Ok(ConvexMap { uv, solve, negative_weights: l.negative_weights })
+}
+
+/// Reverse breadth-first search from the fixed points along the stencils' directed edges
+/// `i → j` (`j` in the stencil of `i`): every free point must be reached.
+fn check_boundary_connected(stencils: &Stencils, free: &[bool]) -> Result<(), ParamError> {
+    let n = free.len();
+    // Reverse adjacency: for each j, the points i with j in their stencil.
+    let mut count = vec![0usize; n + 1];
+    for i in 0..n {
+        for &j in stencils.of(i) {
+            count[j as usize + 1] += 1;
+        }
+    }
+    for j in 0..n {
+        count[j + 1] += count[j];
+    }
+    let mut fill = count.clone();
+    let mut reverse = vec![0u32; count[n]];
+    for i in 0..n {
+        for &j in stencils.of(i) {
+            reverse[fill[j as usize]] = i as u32;
+            fill[j as usize] += 1;
+        }
+    }
+    let mut reached: Vec<bool> = free.iter().map(|&f| !f).collect();
+    let mut queue: Vec<u32> = (0..n as u32).filter(|&i| !free[i as usize]).collect();
+    while let Some(j) = queue.pop() {
+        for &i in &reverse[count[j as usize]..count[j as usize + 1]] {
+            if !reached[i as usize] {
+                reached[i as usize] = true;
+                queue.push(i);
+            }
+        }
+    }
+    let unreached: Vec<usize> = (0..n).filter(|&i| !reached[i]).collect();
+    match unreached.first() {
+        Some(&point) => Err(ParamError::NotBoundaryConnected { point, count: unreached.len() }),
+        None => Ok(()),
+    }
+}
+
+/// The number of triangles whose image under `uv` is clockwise or degenerate (signed area ≤ 0),
+/// and the sum of the signed areas (equal to the border polygon's area when nothing folds).
+pub fn flipped_triangles(uv: &[[f64; 2]], triangles: &[[u32; 3]]) -> (usize, f64) {
+    let mut flipped = 0;
+    let mut total = 0.0;
+    for t in triangles {
+        let [a, b, c] = t.map(|i| uv[i as usize]);
+        let area = 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]));
+        total += area;
+        if area <= 0.0 {
+            flipped += 1;
+        }
+    }
+    (flipped, total)
+}
