@@ -3,7 +3,7 @@
 //! linear reproduction of planar meshes, named errors for points that are not boundary connected
 //! and for negative weights, and a component attached at two points collapsing onto a segment.
 
-use pointweave::laplacian::{Stencils, WeightKind};
+use pointweave::laplacian::{LaplacianError, Stencils, WeightKind};
 use pointweave::mesh::boundary_loops;
 use pointweave::neighbourhood::Neighbourhoods;
 use pointweave::param::{
@@ -187,4 +187,61 @@ fn negative_weights_and_bad_fixed_data_are_named_errors() {
         convex_combination_map(&mesh.vertices, &rings, &repeated, &positions, &p),
         Err(ParamError::BadFixed { position: 1, .. })
     ));
+}
+
+/// ALGORITHMS.md §3.7 on the real disc meshes of DATASETS.md: zero flipped triangles for Tutte,
+/// reciprocal, mean value and shape-preserving weights with a chord-length circle border, and the
+/// maximum principle. Prints one line per mesh.
+#[test]
+#[ignore = "needs POINTWEAVE_DATA"]
+fn real_disc_meshes_map_without_flipped_triangles() {
+    let Some(dir) = std::env::var_os("POINTWEAVE_DATA") else {
+        eprintln!("note: POINTWEAVE_DATA is not set; skipping");
+        return;
+    };
+    for name in [
+        "cylinder_locally_refined",
+        "mushroom",
+        "three_peaks",
+        "cylinder",
+        "poly2x^2+y^2-0.062500",
+        "plane",
+        "patch-01",
+        "mesh_with_border",
+        "oblong-shuffled",
+        "patch-30",
+        "patch-20",
+        "nefertiti",
+    ] {
+        let path = std::path::Path::new(&dir).join(format!("cgal/data/meshes/{name}.off"));
+        let data = pointweave::io::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let mesh = TriMesh { vertices: data.cloud.positions, triangles: data.triangles };
+        let loops = boundary_loops(&mesh).unwrap();
+        assert_eq!(loops.len(), 1, "{name}");
+        let boundary = &loops[0].indices;
+        let rings = match Stencils::mesh_one_rings(&mesh) {
+            Err(LaplacianError::InconsistentOrientation { edges }) if name == "oblong-shuffled" => {
+                // Its faces are stored with random orientations (623 edges disagree): refused.
+                println!("{name}: refused, {edges} inconsistently oriented edges");
+                continue;
+            }
+            rings => rings.unwrap_or_else(|e| panic!("{name}: {e}")),
+        };
+        let positions = border_positions(&mesh.vertices, boundary, BorderShape::Circle, Spacing::ChordLength).unwrap();
+        let mut line = format!("{name}: {} vertices", mesh.vertices.len());
+        for kind in [WeightKind::Uniform, WeightKind::Reciprocal, WeightKind::MeanValue, WeightKind::ShapePreserving] {
+            let map = convex_combination_map(&mesh.vertices, &rings, boundary, &positions, &params(kind))
+                .unwrap_or_else(|e| panic!("{name} {kind:?}: {e}"));
+            // Unreferenced vertices (not in any triangle) are free points without a stencil only
+            // if the file has them; the disc meshes do not.
+            let (flipped, _) = flipped_triangles(&map.uv, &mesh.triangles);
+            assert_eq!(flipped, 0, "{name} {kind:?}");
+            let outside = (0..mesh.vertices.len())
+                .filter(|i| !boundary.contains(&(*i as u32)) && map.uv[*i][0].hypot(map.uv[*i][1]) >= 1.0)
+                .count();
+            assert_eq!(outside, 0, "{name} {kind:?}");
+            line += &format!(", {}: {} its {:.1e}", kind.name(), map.solve.iterations[0], map.solve.relative_residual);
+        }
+        println!("{line}");
+    }
 }

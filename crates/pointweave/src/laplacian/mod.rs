@@ -90,6 +90,12 @@ pub enum LaplacianError {
     /// The mesh is invalid.
     #[error("mesh: {0}")]
     Mesh(MeshError),
+    /// Triangles on both sides of some edges are oriented oppositely.
+    #[error("the mesh is not consistently oriented: {edges} edges are used in the same direction by both their triangles (reorient it first)")]
+    InconsistentOrientation {
+        /// Number of such edges.
+        edges: usize,
+    },
     /// A mesh vertex whose faces do not form a single consistently oriented fan.
     #[error("vertex {vertex} is not manifold (its faces do not form one consistently oriented fan)")]
     NonManifoldVertex {

@@ -65,10 +65,18 @@ impl Stencils {
     ///
     /// # Errors
     /// [`LaplacianError::Mesh`] for a mesh that does not validate;
+    /// [`LaplacianError::InconsistentOrientation`] when neighbouring triangles disagree in
+    /// orientation (no ring order exists then);
     /// [`LaplacianError::NonManifoldVertex`] for a vertex whose faces do not form one fan
     /// (several fans, a non-manifold edge, or inconsistently oriented triangles around it).
     pub fn mesh_one_rings(mesh: &TriMesh) -> Result<Self, LaplacianError> {
         let topology = MeshTopology::new(mesh).map_err(LaplacianError::Mesh)?;
+        let inconsistent = (0..topology.num_edges())
+            .filter(|&e| matches!(topology.edge_uses(e), [a, b] if a.forward == b.forward))
+            .count();
+        if inconsistent > 0 {
+            return Err(LaplacianError::InconsistentOrientation { edges: inconsistent });
+        }
         let n = mesh.vertices.len();
         let mut out = Stencils { offsets: vec![0], ordered: true, ..Default::default() };
         // (from, to): the triangle (v, from, to) is counter-clockwise around v.
