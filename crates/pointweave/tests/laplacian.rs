@@ -50,7 +50,7 @@ fn mesh_one_rings_are_counter_clockwise_closed_inside_and_open_on_the_boundary()
     assert!((0..sphere.vertices.len()).all(|v| (5..=6).contains(&rings.of(v).len())));
     assert!(matches!(Stencils::mesh_one_rings(&meshes::bowtie()), Err(LaplacianError::NonManifoldVertex { .. })));
     let flipped = meshes::with_flipped_face(&sphere, 3);
-    assert!(matches!(Stencils::mesh_one_rings(&flipped), Err(LaplacianError::NonManifoldVertex { .. })));
+    assert_eq!(Stencils::mesh_one_rings(&flipped), Err(LaplacianError::InconsistentOrientation { edges: 3 }));
 }
 
 /// Row sums vanish, the unnormalized diagonal is the weight sum, the normalized one is 1, and
