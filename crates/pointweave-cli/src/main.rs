@@ -32,6 +32,8 @@ enum Command {
     Check(cmd::check::CheckArgs),
     /// Builds a graph on the points (kNN, Euclidean MST, minimum spanning graph, Gabriel) and writes its edges.
     Graph(cmd::graph::GraphArgs),
+    /// Maps a disc mesh (one boundary loop) onto a circle or square by a convex combination map; writes texture coordinates.
+    Param(cmd::param::ParamArgs),
 }
 
 fn main() -> ExitCode {
@@ -72,6 +74,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Normals(a) => cmd::normals::run(a),
         Command::Check(a) => cmd::check::run(a),
         Command::Graph(a) => cmd::graph::run(a),
+        Command::Param(a) => cmd::param::run(a),
     }
 }
 

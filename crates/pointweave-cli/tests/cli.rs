@@ -283,3 +283,48 @@ fn graph_kinds_write_edges_and_report_them() {
     assert_eq!(run(&["graph", input, "-o", out, "--kind", "msg", "--min-cycle", "2"]).status.code(), Some(2));
     assert_eq!(run(&["graph", input, "-o", out]).status.code(), Some(2), "missing --kind");
 }
+
+#[test]
+fn param_maps_a_disc_mesh_without_flips_and_refuses_other_topologies() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut mesh = pointweave_testkit::meshes::grid_disc(10, 10);
+    // A bump that vanishes on the boundary: the boundary stays the unit square with even
+    // spacing, so the square border's corners land on the grid's corners (no dividing edge on a
+    // side of the square).
+    for p in &mut mesh.vertices {
+        p.z = 5.0 * p.x * (1.0 - p.x) * p.y * (1.0 - p.y);
+    }
+    let input = dir.path().join("disc.off");
+    let data = pointweave::io::Dataset {
+        cloud: pointweave::PointCloud::from_positions(mesh.vertices.clone()),
+        triangles: mesh.triangles.clone(),
+        ..Default::default()
+    };
+    pointweave::io::write(&input, &data, &pointweave::io::WriteOptions::default()).unwrap();
+    let input = input.to_str().unwrap();
+    for (weights, border, ext) in
+        [("tutte", "circle", "obj"), ("mean-value", "square", "ply"), ("shape-preserving", "circle", "ply")]
+    {
+        let out = dir.path().join(format!("{weights}.{ext}"));
+        let o = run(&["param", input, "-o", out.to_str().unwrap(), "--weights", weights, "--border", border, "--json"]);
+        assert!(o.status.success(), "{weights}: {}", stderr(&o));
+        let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(r["flipped_triangles"], 0, "{weights}");
+        assert_eq!(r["boundary_vertices"], 40);
+        assert!(r["solver"]["relative_residual"].as_f64().unwrap() <= 1e-12);
+        let back = pointweave::io::read(&out).unwrap();
+        let uv = back.texcoords.expect("texture coordinates written");
+        let (flipped, _) = pointweave::param::flipped_triangles(&uv, &back.triangles);
+        assert_eq!(flipped, 0, "{weights} read back");
+    }
+    // A closed mesh, a point cloud, and cotangent weights that go negative: one-line errors, no output.
+    let out = dir.path().join("no.obj");
+    let out = out.to_str().unwrap();
+    assert_input_error(
+        &run(&["param", repo_file("testdata/bunny.off").to_str().unwrap(), "-o", out]),
+        "0 boundary loops",
+    );
+    assert_input_error(&run(&["param", repo_file("testdata/bunny.xyz").to_str().unwrap(), "-o", out]), "no triangles");
+    assert_eq!(run(&["param", input, "-o", out, "--weights", "harmonic"]).status.code(), Some(2));
+    assert_dir_holds_only(dir.path(), &["disc.off", "tutte.obj", "mean-value.ply", "shape-preserving.ply"]);
+}

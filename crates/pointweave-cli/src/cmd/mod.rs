@@ -5,6 +5,7 @@ pub mod convert;
 pub mod graph;
 pub mod info;
 pub mod normals;
+pub mod param;
 
 use std::path::Path;
 
