@@ -520,3 +520,69 @@ fn welding_mirrors_the_reference_on_duplicated_seam_vertices() {
     let welded = mesh::topology_report_welded(&m, mesh::WeldRule::F32).unwrap();
     assert_eq!((welded.welded_duplicate_vertices, welded.non_manifold_edges, welded.genus), (2, 2, None));
 }
+
+#[test]
+fn orient_consistently_undoes_random_flips_and_refuses_a_moebius_strip() {
+    let mut rng = pointweave_testkit::Rng::new(0x0e1e_0001);
+    for base in [pointweave_testkit::meshes::icosphere(3), pointweave_testkit::meshes::grid_disc(9, 7)] {
+        let mut shuffled = base.clone();
+        let mut flipped = 0;
+        for t in &mut shuffled.triangles {
+            if rng.uniform() < 0.3 {
+                t.swap(0, 1);
+                flipped += 1;
+            }
+        }
+        assert!(!report(&shuffled).consistently_oriented);
+        let fixed = mesh::orient_consistently(&shuffled).unwrap();
+        assert_eq!(fixed.flipped_faces, flipped, "the majority orientation is kept");
+        assert_eq!(
+            fixed
+                .mesh
+                .triangles
+                .iter()
+                .map(|t| {
+                    let mut s = *t;
+                    s.sort();
+                    s
+                })
+                .collect::<Vec<_>>(),
+            shuffled
+                .triangles
+                .iter()
+                .map(|t| {
+                    let mut s = *t;
+                    s.sort();
+                    s
+                })
+                .collect::<Vec<_>>()
+        );
+        let r = report(&fixed.mesh);
+        assert!(r.consistently_oriented, "{r:?}");
+        // Same orientation as the unshuffled mesh, face for face.
+        for (a, b) in fixed.mesh.triangles.iter().zip(&base.triangles) {
+            let rot = |t: [u32; 3]| [t, [t[1], t[2], t[0]], [t[2], t[0], t[1]]];
+            assert!(rot(*a).contains(b), "{a:?} vs {b:?}");
+        }
+    }
+    // A Möbius strip: a band of 6 quads whose ends are glued with a half twist.
+    let n = 6;
+    let vertices: Vec<Point3> = (0..n)
+        .flat_map(|i| {
+            let a = std::f64::consts::TAU * i as f64 / n as f64;
+            let h = a / 2.0;
+            let c = Point3::new(a.cos(), a.sin(), 0.0);
+            let d = Point3::new(a.cos() * h.cos(), a.sin() * h.cos(), h.sin()) * 0.3;
+            [c - d, c + d]
+        })
+        .collect();
+    let mut triangles = Vec::new();
+    for i in 0..n as u32 {
+        let (a, b) = (2 * i, 2 * i + 1);
+        let (c, d) = if i + 1 < n as u32 { (2 * i + 2, 2 * i + 3) } else { (1, 0) };
+        triangles.push([a, c, b]);
+        triangles.push([b, c, d]);
+    }
+    let strip = TriMesh { vertices, triangles };
+    assert!(matches!(mesh::orient_consistently(&strip), Err(mesh::MeshError::NonOrientable { .. })));
+}

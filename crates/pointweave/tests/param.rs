@@ -4,7 +4,7 @@
 //! and for negative weights, and a component attached at two points collapsing onto a segment.
 
 use pointweave::laplacian::{LaplacianError, Stencils, WeightKind};
-use pointweave::mesh::boundary_loops;
+use pointweave::mesh::{boundary_loops, orient_consistently};
 use pointweave::neighbourhood::Neighbourhoods;
 use pointweave::param::{
     border_positions, convex_combination_map, flipped_triangles, BorderShape, ConvexMapParams, ParamError, Spacing,
@@ -189,7 +189,8 @@ fn negative_weights_and_bad_fixed_data_are_named_errors() {
     ));
 }
 
-/// ALGORITHMS.md §3.7 on the real disc meshes of DATASETS.md: zero flipped triangles for Tutte,
+/// ALGORITHMS.md §3.7 on all 12 real disc meshes of DATASETS.md (oriented consistently first):
+/// zero flipped triangles for Tutte,
 /// reciprocal, mean value and shape-preserving weights with a chord-length circle border, and the
 /// maximum principle. Prints one line per mesh.
 #[test]
@@ -215,20 +216,20 @@ fn real_disc_meshes_map_without_flipped_triangles() {
     ] {
         let path = std::path::Path::new(&dir).join(format!("cgal/data/meshes/{name}.off"));
         let data = pointweave::io::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        let mesh = TriMesh { vertices: data.cloud.positions, triangles: data.triangles };
+        let stored = TriMesh { vertices: data.cloud.positions, triangles: data.triangles };
+        // oblong-shuffled stores its faces with random orientations: the mesh one-rings refuse
+        // it as it is, and it maps once oriented consistently.
+        if name == "oblong-shuffled" {
+            assert!(matches!(Stencils::mesh_one_rings(&stored), Err(LaplacianError::InconsistentOrientation { .. })));
+        }
+        let oriented = orient_consistently(&stored).unwrap();
+        let mesh = oriented.mesh;
         let loops = boundary_loops(&mesh).unwrap();
         assert_eq!(loops.len(), 1, "{name}");
         let boundary = &loops[0].indices;
-        let rings = match Stencils::mesh_one_rings(&mesh) {
-            Err(LaplacianError::InconsistentOrientation { edges }) if name == "oblong-shuffled" => {
-                // Its faces are stored with random orientations (623 edges disagree): refused.
-                println!("{name}: refused, {edges} inconsistently oriented edges");
-                continue;
-            }
-            rings => rings.unwrap_or_else(|e| panic!("{name}: {e}")),
-        };
+        let rings = Stencils::mesh_one_rings(&mesh).unwrap_or_else(|e| panic!("{name}: {e}"));
         let positions = border_positions(&mesh.vertices, boundary, BorderShape::Circle, Spacing::ChordLength).unwrap();
-        let mut line = format!("{name}: {} vertices", mesh.vertices.len());
+        let mut line = format!("{name}: {} vertices, {} faces reoriented", mesh.vertices.len(), oriented.flipped_faces);
         for kind in [WeightKind::Uniform, WeightKind::Reciprocal, WeightKind::MeanValue, WeightKind::ShapePreserving] {
             let map = convex_combination_map(&mesh.vertices, &rings, boundary, &positions, &params(kind))
                 .unwrap_or_else(|e| panic!("{name} {kind:?}: {e}"));

@@ -1,13 +1,15 @@
 //! `pointweave param MESH -o OUT [--weights …] [--border circle|square] [--spacing …]`: a convex
 //! combination map of a disc mesh (one boundary loop) onto a convex border, written as texture
-//! coordinates (OBJ `vt` with `f v/vt`, or PLY `u`, `v` vertex properties).
+//! coordinates (OBJ `vt` with `f v/vt`, or PLY `u`, `v` vertex properties). Faces stored with
+//! mixed orientations are oriented consistently for the map (reported as `reoriented_faces`);
+//! flipped triangles are counted against that orientation.
 
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 use pointweave::io::Dataset;
 use pointweave::laplacian::{Stencils, WeightKind};
-use pointweave::mesh::boundary_loops;
+use pointweave::mesh::{boundary_loops, orient_consistently};
 use pointweave::param::{
     border_positions, convex_combination_map, flipped_triangles, BorderShape, ConvexMapParams, Spacing,
 };
@@ -139,7 +141,12 @@ pub fn run(args: ParamArgs) -> anyhow::Result<()> {
     if data.triangles.is_empty() {
         anyhow::bail!("{name}: no triangles: param needs a disc mesh (one boundary loop)");
     }
-    let mesh = TriMesh { vertices: data.cloud.positions.clone(), triangles: data.triangles.clone() };
+    let stored = TriMesh { vertices: data.cloud.positions.clone(), triangles: data.triangles.clone() };
+    // Faces stored with mixed orientations are made consistent first (the majority orientation
+    // is kept); the written faces are the input's, only the map uses the oriented copy.
+    let oriented =
+        timings.time("orient", || orient_consistently(&stored)).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+    let mesh = oriented.mesh;
     let loops = timings.time("boundary", || boundary_loops(&mesh)).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
     if loops.len() != 1 {
         anyhow::bail!(
@@ -195,6 +202,7 @@ pub fn run(args: ParamArgs) -> anyhow::Result<()> {
         "border": format!("{:?}", args.border).to_lowercase(),
         "spacing": format!("{:?}", args.spacing).to_lowercase(),
         "flipped_triangles": flipped,
+        "reoriented_faces": oriented.flipped_faces,
         "negative_weights": map.negative_weights,
         "solver": map.solve,
         "mean_angle_error_degrees": d.mean_angle_error_degrees,

@@ -50,10 +50,12 @@
 //! ```
 
 mod boundary;
+mod orient;
 mod report;
 mod topology;
 mod weld;
 
+pub use orient::{orient_consistently, Reoriented};
 pub use report::{topology_report, topology_report_welded, TopologyReport};
 pub use topology::{EdgeUse, FaceAdjacency, MeshTopology};
 pub use weld::{weld_duplicates, WeldRule, Welded};
@@ -94,6 +96,12 @@ pub enum MeshError {
         expected: usize,
         /// Number of positions given.
         found: usize,
+    },
+    /// The triangles cannot be oriented consistently (a Möbius strip or similar).
+    #[error("the mesh is not orientable: face {face} would need both orientations")]
+    NonOrientable {
+        /// A face where the orientation contradicts itself.
+        face: usize,
     },
     /// The mesh is too large for `u32` topology indices.
     #[error("the mesh has {count} {what}, more than the {limit} that u32 topology indices can address")]
