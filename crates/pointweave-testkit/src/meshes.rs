@@ -160,6 +160,21 @@ pub fn grid_disc(nx: usize, ny: usize) -> TriMesh {
     TriMesh { vertices, triangles }
 }
 
+/// [`grid_disc`]`(n, n)` with every interior vertex moved in the plane by up to `jitter` cells
+/// along each axis (seeded; `jitter < 0.5` keeps every triangle counter-clockwise).
+pub fn jittered_grid_disc(n: usize, jitter: f64, seed: u64) -> TriMesh {
+    let mut mesh = grid_disc(n, n);
+    let mut rng = crate::Rng::new(seed);
+    let h = 1.0 / n as f64;
+    for p in &mut mesh.vertices {
+        if p.x > 0.0 && p.x < 1.0 && p.y > 0.0 && p.y < 1.0 {
+            p.x += rng.range(-jitter, jitter) * h;
+            p.y += rng.range(-jitter, jitter) * h;
+        }
+    }
+    mesh
+}
+
 /// Grid size (`nu × nv`) of each torus in [`double_torus_mesh`].
 pub const DOUBLE_TORUS_MESH_GRID: (usize, usize) = (24, 12);
 

@@ -6,20 +6,10 @@ use pointweave::laplacian::{
     laplacian, laplacian_rows, LaplacianError, Normalization, StencilError, Stencils, WeightKind,
 };
 use pointweave::TriMesh;
-use pointweave_testkit::{meshes, Rng};
+use pointweave_testkit::meshes;
 
-/// `grid_disc(n, n)` with the interior vertices moved by up to 0.3 cells (no triangle flips).
 fn jittered_grid(n: usize, seed: u64) -> TriMesh {
-    let mut mesh = meshes::grid_disc(n, n);
-    let mut rng = Rng::new(seed);
-    let h = 1.0 / n as f64;
-    for p in &mut mesh.vertices {
-        if p.x > 0.0 && p.x < 1.0 && p.y > 0.0 && p.y < 1.0 {
-            p.x += rng.range(-0.3, 0.3) * h;
-            p.y += rng.range(-0.3, 0.3) * h;
-        }
-    }
-    mesh
+    meshes::jittered_grid_disc(n, 0.3, seed)
 }
 
 fn interior(mesh: &TriMesh, rings: &Stencils) -> Vec<bool> {

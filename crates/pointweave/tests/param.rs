@@ -12,18 +12,11 @@ use pointweave::param::{
 use pointweave::{Point3, TriMesh};
 use pointweave_testkit::{meshes, Rng};
 
-/// `grid_disc(n, n)` with interior vertices moved by up to 0.3 cells, lifted onto a bump when
-/// `curved`.
+/// [`meshes::jittered_grid_disc`] (0.3 cells), lifted onto a bump when `curved`.
 fn disc(n: usize, seed: u64, curved: bool) -> TriMesh {
-    let mut mesh = meshes::grid_disc(n, n);
-    let mut rng = Rng::new(seed);
-    let h = 1.0 / n as f64;
-    for p in &mut mesh.vertices {
-        if p.x > 0.0 && p.x < 1.0 && p.y > 0.0 && p.y < 1.0 {
-            p.x += rng.range(-0.3, 0.3) * h;
-            p.y += rng.range(-0.3, 0.3) * h;
-        }
-        if curved {
+    let mut mesh = meshes::jittered_grid_disc(n, 0.3, seed);
+    if curved {
+        for p in &mut mesh.vertices {
             p.z = 0.4 * (3.0 * p.x).sin() * (2.0 * p.y).cos();
         }
     }

@@ -158,6 +158,17 @@ fn sectors(m: usize, closed: bool) -> impl Iterator<Item = (usize, usize)> {
     (0..count).map(move |j| (j, (j + 1) % m))
 }
 
+/// The edge vectors from the centre to neighbours `a` and `b` and the length of their cross
+/// product (twice the triangle's area), or the error naming a degenerate triangle.
+fn sector(centre: Point3, ring: &[Point3], a: usize, b: usize) -> Result<(Point3, Point3, f64), StencilError> {
+    let (da, db) = (ring[a] - centre, ring[b] - centre);
+    let cross = da.cross(db).length();
+    if cross == 0.0 || !cross.is_finite() {
+        return Err(StencilError::DegenerateTriangle { neighbour: a, next: b });
+    }
+    Ok((da, db, cross))
+}
+
 /// Cotangent and mean value weights: each triangle (centre, `p_a`, `p_b`) adds its share to the
 /// weights of `a` and `b`.
 fn angle_weights(
@@ -177,11 +188,7 @@ fn angle_weights(
     out.extend(std::iter::repeat_n(0.0, m));
     let w = &mut out[base..];
     for (a, b) in sectors(m, closed) {
-        let (da, db) = (ring[a] - centre, ring[b] - centre);
-        let cross = da.cross(db).length();
-        if cross == 0.0 || !cross.is_finite() {
-            return Err(StencilError::DegenerateTriangle { neighbour: a, next: b });
-        }
+        let (da, db, cross) = sector(centre, ring, a, b)?;
         match kind {
             WeightKind::MeanValue => {
                 let (la, lb) = (da.length(), db.length());
@@ -214,11 +221,7 @@ fn shape_preserving(centre: Point3, ring: &[Point3], closed: bool, out: &mut Vec
     }
     let mut angles = Vec::with_capacity(m);
     for (a, b) in sectors(m, true) {
-        let (da, db) = (ring[a] - centre, ring[b] - centre);
-        let cross = da.cross(db).length();
-        if cross == 0.0 || !cross.is_finite() {
-            return Err(StencilError::DegenerateTriangle { neighbour: a, next: b });
-        }
+        let (da, db, cross) = sector(centre, ring, a, b)?;
         angles.push(cross.atan2(da.dot(db)));
     }
     let scale = TAU / angles.iter().sum::<f64>();

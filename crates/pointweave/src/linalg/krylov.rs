@@ -103,23 +103,38 @@ fn finish(
     }
 }
 
+/// The common start of both solvers: checks the dimensions, the initial guess, the Jacobi
+/// preconditioner, `‖b‖` and the iteration limit; or the finished result for `b = 0` or a zero
+/// diagonal entry.
+fn start(
+    a: &CsrMatrix,
+    b: &[f64],
+    x0: Option<&[f64]>,
+    params: &IterativeParams,
+) -> Result<(Vec<f64>, Vec<f64>, f64, usize), IterativeSolution> {
+    let n = a.rows();
+    assert!(a.cols == n && b.len() == n && x0.is_none_or(|x| x.len() == n), "dimensions");
+    let x = x0.map_or_else(|| vec![0.0; n], <[f64]>::to_vec);
+    let Ok(inv_diag) = inverse_diagonal(a) else {
+        return Err(finish(a, b, x, 0, params.tolerance, Some("zero diagonal entry")));
+    };
+    let bn = norm(b);
+    if bn == 0.0 {
+        return Err(finish(a, b, vec![0.0; n], 0, params.tolerance, None));
+    }
+    Ok((x, inv_diag, bn, params.max_iterations.unwrap_or((2 * n).max(100))))
+}
+
 /// Solves `A x = b` for a symmetric positive definite `A` by conjugate gradients with the Jacobi
 /// preconditioner, from `x0` (zero when `None`).
 ///
 /// # Panics
 /// If `A` is not square or the vector lengths differ from its size (caller bugs).
 pub fn conjugate_gradient(a: &CsrMatrix, b: &[f64], x0: Option<&[f64]>, params: &IterativeParams) -> IterativeSolution {
-    let n = a.rows();
-    assert!(a.cols == n && b.len() == n && x0.is_none_or(|x| x.len() == n), "dimensions");
-    let max_iterations = params.max_iterations.unwrap_or((2 * n).max(100));
-    let mut x = x0.map_or_else(|| vec![0.0; n], <[f64]>::to_vec);
-    let Ok(inv_diag) = inverse_diagonal(a) else {
-        return finish(a, b, x, 0, params.tolerance, Some("zero diagonal entry"));
+    let (mut x, inv_diag, bn, max_iterations) = match start(a, b, x0, params) {
+        Ok(s) => s,
+        Err(done) => return done,
     };
-    let bn = norm(b);
-    if bn == 0.0 {
-        return finish(a, b, vec![0.0; n], 0, params.tolerance, None);
-    }
     let mut r = residual(a, &x, b);
     let mut z: Vec<f64> = r.iter().zip(&inv_diag).map(|(ri, di)| ri * di).collect();
     let mut p = z.clone();
@@ -151,17 +166,11 @@ pub fn conjugate_gradient(a: &CsrMatrix, b: &[f64], x0: Option<&[f64]>, params: 
 /// # Panics
 /// If `A` is not square or the vector lengths differ from its size (caller bugs).
 pub fn bicgstab(a: &CsrMatrix, b: &[f64], x0: Option<&[f64]>, params: &IterativeParams) -> IterativeSolution {
-    let n = a.rows();
-    assert!(a.cols == n && b.len() == n && x0.is_none_or(|x| x.len() == n), "dimensions");
-    let max_iterations = params.max_iterations.unwrap_or((2 * n).max(100));
-    let mut x = x0.map_or_else(|| vec![0.0; n], <[f64]>::to_vec);
-    let Ok(inv_diag) = inverse_diagonal(a) else {
-        return finish(a, b, x, 0, params.tolerance, Some("zero diagonal entry"));
+    let (mut x, inv_diag, bn, max_iterations) = match start(a, b, x0, params) {
+        Ok(s) => s,
+        Err(done) => return done,
     };
-    let bn = norm(b);
-    if bn == 0.0 {
-        return finish(a, b, vec![0.0; n], 0, params.tolerance, None);
-    }
+    let n = x.len();
     let precondition = |v: &[f64]| -> Vec<f64> { v.iter().zip(&inv_diag).map(|(vi, di)| vi * di).collect() };
     let mut r = residual(a, &x, b);
     let r_hat = r.clone();
