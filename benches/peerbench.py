@@ -1,0 +1,95 @@
+"""Shared helpers of the peer-comparison scripts (compare_normals.py, compare_graph.py,
+compare_param.py): GNU `time -v` parsing, machine-busy measurement and waiting for a quiet
+machine, medians, table formatting and the machine description."""
+import os
+import platform
+import re
+import statistics
+import subprocess
+import time
+
+
+def parse_gnu_time(path):
+    """Whole-process wall time (s), peak RSS (MB), CPU share (user+sys)/wall from `time -v`."""
+    txt = open(path).read()
+    res = {}
+    m = re.search(r"Elapsed \(wall clock\) time \(h:mm:ss or m:ss\): (\S+)", txt)
+    if m:
+        parts = [float(x) for x in m.group(1).split(":")]
+        res["wall_s"] = sum(p * 60 ** i for i, p in enumerate(reversed(parts)))
+    m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", txt)
+    if m:
+        res["peak_rss_mb"] = int(m.group(1)) / 1024
+    u = re.search(r"User time \(seconds\): ([\d.]+)", txt)
+    s = re.search(r"System time \(seconds\): ([\d.]+)", txt)
+    if u and s and res.get("wall_s"):
+        res["cpu_s"] = float(u.group(1)) + float(s.group(1))
+        res["cpu_per_wall"] = res["cpu_s"] / max(res["wall_s"], 1e-9)
+    m = re.search(r"Exit status: (\d+)", txt)
+    if m:
+        res["exit_status"] = int(m.group(1))
+    return res
+
+
+def busy_cpu_s():
+    """CPU seconds the whole machine has been busy (all cores, from /proc/stat), or None."""
+    try:
+        with open("/proc/stat") as fh:
+            f = [int(x) for x in fh.readline().split()[1:9]]
+    except (OSError, ValueError):
+        return None
+    return (sum(f) - f[3] - f[4]) / os.sysconf("SC_CLK_TCK")
+
+
+def wait_idle(max_wait, threshold=0.15, sample=2.0):
+    """Waits (at most max_wait s) until the machine is busy for less than `threshold` cores over
+    two consecutive `sample`-second windows; returns the seconds waited (None if not measurable)."""
+    t0 = time.time()
+    calm = 0
+    while True:
+        b0 = busy_cpu_s()
+        time.sleep(sample)
+        b1 = busy_cpu_s()
+        if b0 is None or b1 is None:
+            return None
+        calm = calm + 1 if (b1 - b0) / sample < threshold else 0
+        if calm >= 2 or time.time() - t0 >= max_wait:
+            return time.time() - t0
+
+
+def fmt(x, digits=3):
+    if x is None:
+        return "—"
+    if isinstance(x, str):
+        return x
+    if x >= 100:
+        return "%.0f" % x
+    if x >= 10:
+        return "%.1f" % x
+    return ("%." + str(digits) + "f") % x
+
+
+def get(d, path):
+    for p in path.split("."):
+        if not isinstance(d, dict) or d.get(p) is None:
+            return None
+        d = d[p]
+    return d
+
+
+def med(values):
+    v = [x for x in values if x is not None]
+    return statistics.median(v) if v else None
+
+
+def sh(cmd):
+    try:
+        return subprocess.run(cmd, shell=True, capture_output=True, text=True, timeout=30).stdout.strip()
+    except Exception:  # noqa: BLE001
+        return ""
+
+
+def machine_info():
+    cpu = sh("lscpu | sed -n 's/^Model name: *//p'") or platform.processor()
+    mem = sh("free -g | awk '/Mem:/ {print $2}'")
+    return "%s, %s cores, %s GB RAM, %s %s" % (cpu, os.cpu_count(), mem, platform.system(), platform.release())
