@@ -13,11 +13,13 @@ use pointweave::mesh::{boundary_loops, orient_consistently};
 use pointweave::param::{
     border_positions, convex_combination_map, flipped_triangles, BorderShape, ConvexMapParams, Spacing,
 };
+use pointweave::progress::Progress;
 use pointweave::{Point3, TriMesh};
 use serde_json::json;
 
 use crate::args::common::CommonArgs;
 use crate::args::output::OutputArgs;
+use crate::progress::Bar;
 use crate::report::{emit, Timings};
 
 /// Weight choices of the CLI.
@@ -142,6 +144,7 @@ pub fn run(args: ParamArgs) -> anyhow::Result<()> {
         anyhow::bail!("{name}: no triangles: param needs a disc mesh (one boundary loop)");
     }
     let stored = TriMesh { vertices: data.cloud.positions.clone(), triangles: data.triangles.clone() };
+    pointweave::mesh::validate(&stored).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
     // Faces stored with mixed orientations are made consistent first (the majority orientation
     // is kept); the written faces are the input's, only the map uses the oriented copy.
     let oriented =
@@ -184,9 +187,12 @@ pub fn run(args: ParamArgs) -> anyhow::Result<()> {
         allow_negative_weights: args.allow_negative,
         ..ConvexMapParams::default()
     };
-    let map = timings
-        .time("map", || convex_combination_map(&mesh.vertices, &rings, boundary, &positions, &params))
-        .map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+    // The solve reports no counts yet; a named spinner shows that it runs (minutes at 1M vertices).
+    let bar = Bar::new(args.common.show_progress());
+    bar.start("convex combination map", 0);
+    let map = timings.time("map", || convex_combination_map(&mesh.vertices, &rings, boundary, &positions, &params));
+    bar.finish();
+    let map = map.map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
     let (flipped, _) = flipped_triangles(&map.uv, &mesh.triangles);
     let d = distortion(&mesh, &map.uv);
     let out = Dataset { texcoords: Some(map.uv.clone()), ..data };

@@ -59,6 +59,12 @@ pub enum BorderError {
         /// Number of points.
         points: usize,
     },
+    /// A loop point has a NaN or infinite coordinate.
+    #[error("boundary point {point} has a non-finite coordinate")]
+    NonFinite {
+        /// The point.
+        point: u32,
+    },
     /// The loop's edges all have zero measure (coincident points).
     #[error("the boundary loop has zero length")]
     ZeroLength,
@@ -93,7 +99,7 @@ fn parameters(points: &[Point3], boundary: &[u32], spacing: Spacing) -> Result<V
 /// (module docs).
 ///
 /// # Errors
-/// [`BorderError`] for too short a loop, bad indices or a loop of zero length.
+/// [`BorderError`] for too short a loop, bad indices, non-finite points or a loop of zero length.
 pub fn border_positions(
     points: &[Point3],
     boundary: &[u32],
@@ -107,6 +113,9 @@ pub fn border_positions(
     }
     if let Some((position, &point)) = boundary.iter().enumerate().find(|(_, &p)| p as usize >= points.len()) {
         return Err(BorderError::OutOfRange { position, point, points: points.len() });
+    }
+    if let Some(&point) = boundary.iter().find(|&&p| !points[p as usize].is_finite()) {
+        return Err(BorderError::NonFinite { point });
     }
     let t = parameters(points, boundary, spacing)?;
     Ok(match shape {
@@ -206,6 +215,12 @@ mod tests {
             border_positions(&p, &[0, 1, 99], BorderShape::Circle, Spacing::Uniform),
             Err(BorderError::OutOfRange { position: 2, point: 99, .. })
         ));
+        let mut nan = p.clone();
+        nan[1].x = f64::NAN;
+        assert_eq!(
+            border_positions(&nan, &[0, 1, 2], BorderShape::Circle, Spacing::ChordLength),
+            Err(BorderError::NonFinite { point: 1 })
+        );
         let same = vec![Point3::ONE; 5];
         assert_eq!(
             border_positions(&same, &[0, 1, 2], BorderShape::Circle, Spacing::ChordLength),
