@@ -55,7 +55,7 @@ import time
 
 import numpy as np
 
-from peerbench import parse_gnu_time, busy_cpu_s, wait_idle, fmt, get, med, sh, machine_info  # noqa: E402
+from peerbench import parse_gnu_time, busy_cpu_s, wait_idle, fmt, get, med, sh, machine_info, run_timed, last_json  # noqa: E402
 
 PEERS = "/work/shared/peers"
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -240,48 +240,6 @@ def worker(argv):
 
 
 # --------------------------------------------------------------------------- running
-
-
-def run_timed(cmd, work, tag, threads, timeout):
-    """Runs cmd under /usr/bin/time -v; returns (stdout, stderr, gnu-time dict). The dict's
-    `others_cores` is the machine's busy CPU time during the run minus the run's own (user +
-    sys), per wall second: about 0 on a quiet machine."""
-    tfile = os.path.join(work, tag + ".time")
-    env = dict(os.environ, OMP_NUM_THREADS=str(threads), RAYON_NUM_THREADS=str(threads),
-               OMP_WAIT_POLICY="PASSIVE")
-    full = ["/usr/bin/time", "-v", "-o", tfile] + cmd
-    b0, t0 = busy_cpu_s(), time.perf_counter()
-    try:
-        p = subprocess.run(full, capture_output=True, text=True, env=env, timeout=timeout)
-    except subprocess.TimeoutExpired:
-        return None, "timeout after %d s" % timeout, {"timeout": True}
-    b1, t1 = busy_cpu_s(), time.perf_counter()
-    tm = parse_gnu_time(tfile) if os.path.exists(tfile) else {}
-    if b0 is not None and b1 is not None and tm.get("cpu_s") is not None:
-        tm["others_cores"] = max(0.0, (b1 - b0) - tm["cpu_s"]) / max(t1 - t0, 1e-9)
-    if p.returncode != 0:
-        tm["error"] = "exit %d: %s" % (p.returncode, (p.stderr or p.stdout).strip()[-800:])
-    return p.stdout, p.stderr, tm
-
-
-def last_json(text):
-    """The whole text as a JSON object, else the last line that parses as one, else None."""
-    if not text:
-        return None
-    try:
-        v = json.loads(text)
-        if isinstance(v, dict):
-            return v
-    except ValueError:
-        pass
-    for line in reversed(text.strip().splitlines()):
-        line = line.strip()
-        if line.startswith("{"):
-            try:
-                return json.loads(line)
-            except ValueError:
-                continue
-    return None
 
 
 NON_CORE = re.compile(r"read|write|load|save|(^|_)io($|_)|total|wall", re.I)
