@@ -56,7 +56,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     partial.iter().sum()
 }
 
-fn norm(a: &[f64]) -> f64 {
+pub(crate) fn norm(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
 }
 
@@ -65,7 +65,7 @@ fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     y.par_iter_mut().zip(x).with_min_len(DOT_CHUNK).for_each(|(yi, xi)| *yi += alpha * xi);
 }
 
-fn residual(a: &CsrMatrix, x: &[f64], b: &[f64]) -> Vec<f64> {
+pub(crate) fn residual(a: &CsrMatrix, x: &[f64], b: &[f64]) -> Vec<f64> {
     a.mul_vec(x).iter().zip(b).map(|(ax, bi)| bi - ax).collect()
 }
 

@@ -8,6 +8,7 @@
 //! * [`krylov`]: Jacobi-preconditioned conjugate gradients (SPD) and BiCGSTAB (nonsymmetric),
 //!   deterministic for any thread count, reporting iterations, residual and breakdowns.
 
+pub mod direct;
 pub mod eigen3;
 pub mod krylov;
 pub mod sparse;
