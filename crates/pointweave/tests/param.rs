@@ -4,6 +4,7 @@
 //! and for negative weights, and a component attached at two points collapsing onto a segment.
 
 use pointweave::laplacian::{LaplacianError, Stencils, WeightKind};
+use pointweave::linalg::{IterativeParams, SolverChoice};
 use pointweave::mesh::{boundary_loops, orient_consistently};
 use pointweave::neighbourhood::Neighbourhoods;
 use pointweave::param::{
@@ -63,6 +64,46 @@ fn positive_weights_on_a_circle_border_give_no_flipped_triangles() {
                 assert_eq!(outside, 0, "maximum principle, case {case} {kind:?}");
                 assert!(map.solve.relative_residual <= 1e-12);
             }
+        }
+    }
+}
+
+/// §3.7 oracle 6: the direct solvers (Cholesky for the symmetric uniform, reciprocal and
+/// cotangent systems, LU for all) and the iterative ones give the same map. The automatic choice
+/// is Cholesky exactly for the symmetric weights.
+#[test]
+fn direct_and_iterative_solvers_agree() {
+    let mesh = disc(18, 3, true);
+    let boundary = boundary_loops(&mesh).unwrap()[0].indices.clone();
+    let rings = Stencils::mesh_one_rings(&mesh).unwrap();
+    let positions = border_positions(&mesh.vertices, &boundary, BorderShape::Circle, Spacing::ChordLength).unwrap();
+    for kind in WeightKind::ALL {
+        let symmetric = matches!(kind, WeightKind::Uniform | WeightKind::Reciprocal | WeightKind::Cotangent);
+        let run = |choice: SolverChoice| {
+            let mut p = ConvexMapParams { weights: kind, allow_negative_weights: true, ..ConvexMapParams::default() };
+            p.solver.choice = choice;
+            p.solver.iterative = IterativeParams { tolerance: 1e-13, max_iterations: Some(100_000) };
+            convex_combination_map(&mesh.vertices, &rings, &boundary, &positions, &p)
+                .unwrap_or_else(|e| panic!("{kind:?} {choice:?}: {e}"))
+        };
+        let auto = run(SolverChoice::Auto);
+        let expected = if symmetric { SolverChoice::Cholesky } else { SolverChoice::Lu };
+        assert_eq!(auto.solve.method, expected, "{kind:?}: {}", auto.solve.reason);
+        assert!(auto.solve.backward_error < 1e-15, "{kind:?}: {:e}", auto.solve.backward_error);
+        let mut others = vec![run(SolverChoice::Lu), run(SolverChoice::Bicgstab)];
+        if symmetric {
+            others.push(run(SolverChoice::Cholesky));
+            others.push(run(SolverChoice::ConjugateGradient));
+        }
+        for other in &others {
+            let diff = auto
+                .uv
+                .iter()
+                .zip(&other.uv)
+                .map(|(p, q)| (p[0] - q[0]).abs().max((p[1] - q[1]).abs()))
+                .fold(0.0f64, f64::max);
+            // The border is the unit circle; the systems' condition numbers are below 1e3.
+            assert!(diff < 1e-10, "{kind:?} auto vs {:?}: {diff:e}", other.solve.method);
         }
     }
 }
@@ -234,7 +275,7 @@ fn real_disc_meshes_map_without_flipped_triangles() {
                 .filter(|i| !boundary.contains(&(*i as u32)) && map.uv[*i][0].hypot(map.uv[*i][1]) >= 1.0)
                 .count();
             assert_eq!(outside, 0, "{name} {kind:?}");
-            line += &format!(", {}: {} its {:.1e}", kind.name(), map.solve.iterations[0], map.solve.relative_residual);
+            line += &format!(", {}: {} {:.1e}", kind.name(), map.solve.method.name(), map.solve.relative_residual);
         }
         println!("{line}");
     }

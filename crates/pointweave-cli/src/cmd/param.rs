@@ -13,6 +13,7 @@ use pointweave::mesh::{boundary_loops, orient_consistently};
 use pointweave::param::{
     border_positions, convex_combination_map, flipped_triangles, BorderShape, ConvexMapParams, Spacing,
 };
+use pointweave::linalg::SolverChoice;
 use pointweave::progress::Progress;
 use pointweave::{Point3, TriMesh};
 use serde_json::json;
@@ -69,6 +70,34 @@ pub enum SpacingArg {
     Centripetal,
 }
 
+/// Linear solver choices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SolverArg {
+    /// Chosen from the matrix: Cholesky for symmetric weights (tutte, reciprocal, cotangent),
+    /// LU otherwise, iterative when the factors would not fit in memory (the default).
+    Auto,
+    /// Sparse Cholesky (symmetric weights only).
+    Cholesky,
+    /// Sparse LU.
+    Lu,
+    /// Jacobi-preconditioned conjugate gradients (symmetric weights only).
+    Cg,
+    /// Jacobi-preconditioned BiCGSTAB (least memory).
+    Bicgstab,
+}
+
+impl SolverArg {
+    fn choice(self) -> SolverChoice {
+        match self {
+            SolverArg::Auto => SolverChoice::Auto,
+            SolverArg::Cholesky => SolverChoice::Cholesky,
+            SolverArg::Lu => SolverChoice::Lu,
+            SolverArg::Cg => SolverChoice::ConjugateGradient,
+            SolverArg::Bicgstab => SolverChoice::Bicgstab,
+        }
+    }
+}
+
 /// Arguments of `param`.
 #[derive(Args, Debug)]
 pub struct ParamArgs {
@@ -88,6 +117,9 @@ pub struct ParamArgs {
     /// Use negative (cotangent) weights instead of refusing them; the map may then fold.
     #[arg(long)]
     pub allow_negative: bool,
+    /// Linear solver.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub solver: SolverArg,
     #[command(flatten)]
     pub common: CommonArgs,
 }
@@ -182,12 +214,14 @@ pub fn run(args: ParamArgs) -> anyhow::Result<()> {
     };
     let positions =
         border_positions(&mesh.vertices, boundary, shape, spacing).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
-    let params = ConvexMapParams {
+    let mut params = ConvexMapParams {
         weights: args.weights.kind(),
         allow_negative_weights: args.allow_negative,
         ..ConvexMapParams::default()
     };
-    // The solve reports no counts yet; a named spinner shows that it runs (minutes at 1M vertices).
+    params.solver.choice = args.solver.choice();
+    // The solve reports no counts; a named spinner shows that it runs (seconds to minutes at 1M
+    // vertices, depending on the solver).
     let bar = Bar::new(args.common.show_progress());
     bar.start("convex combination map", 0);
     let map = timings.time("map", || convex_combination_map(&mesh.vertices, &rings, boundary, &positions, &params));
@@ -218,12 +252,13 @@ pub fn run(args: ParamArgs) -> anyhow::Result<()> {
         "timings": timings.to_json(),
     });
     let summary = vec![format!(
-        "wrote {} ({} vertices, {} flipped triangles, {} weights on a {:?} border; residual {:.1e}, mean angle error {:.2}°)",
+        "wrote {} ({} vertices, {} flipped triangles, {} weights on a {:?} border; {} solve, residual {:.1e}, mean angle error {:.2}°)",
         args.output.output.display(),
         mesh.vertices.len(),
         flipped,
         args.weights.kind().name(),
         args.border,
+        map.solve.method.name(),
         map.solve.relative_residual,
         d.mean_angle_error_degrees
     )];

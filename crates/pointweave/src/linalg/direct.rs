@@ -35,8 +35,8 @@ use super::CsrMatrix;
 /// Iterative refinement steps after a direct solve at most.
 pub const REFINEMENT_STEPS: usize = 3;
 
-/// Relative residual below which refinement stops.
-const REFINED_ENOUGH: f64 = 1e-14;
+/// Backward error below which refinement stops: a few units of round-off.
+const REFINED_ENOUGH: f64 = 4.0 * f64::EPSILON;
 
 /// Why a direct factorization failed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -108,32 +108,40 @@ fn pattern<'a>(n: usize, col_ptr: &'a [u32], a: &'a CsrMatrix) -> SymbolicSparse
     SymbolicSparseColMatRef::new_checked(n, n, col_ptr, None, &a.indices)
 }
 
-/// Solves in place for every right-hand side, then refines each against `a`.
+/// Solves in place for every right-hand side, then refines each against `a` while its backward
+/// error `‖r‖∞ / (‖A‖∞ ‖x‖∞ + ‖b‖∞)` is above [`REFINED_ENOUGH`] and shrinking. A backward-stable
+/// factorization of `a` itself usually needs no step; the nearly symmetric matrices that
+/// Cholesky reads through their lower triangle need one or two.
 fn solve_refined(a: &CsrMatrix, rhs: &[&[f64]], solve: impl Fn(&mut [f64], usize)) -> Vec<Vec<f64>> {
     let n = a.rows();
     let k = rhs.len();
+    if n == 0 {
+        return vec![Vec::new(); k];
+    }
     let mut x: Vec<f64> = rhs.iter().flat_map(|b| b.iter().copied()).collect();
     solve(&mut x, k);
-    let mut columns: Vec<Vec<f64>> = x.chunks(n.max(1)).map(<[f64]>::to_vec).take(k).collect();
-    if n == 0 {
-        columns = vec![Vec::new(); k];
-    }
+    let mut columns: Vec<Vec<f64>> = x.chunks(n).map(<[f64]>::to_vec).collect();
+    let max_abs = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let a_norm = (0..n).map(|i| a.row(i).1.iter().map(|v| v.abs()).sum::<f64>()).fold(0.0f64, f64::max);
+    let backward = |x: &[f64], b: &[f64]| -> (Vec<f64>, f64) {
+        let r = super::krylov::residual(a, x, b);
+        let scale = a_norm * max_abs(x) + max_abs(b);
+        let e = if scale == 0.0 { 0.0 } else { max_abs(&r) / scale };
+        (r, e)
+    };
     for (c, b) in rhs.iter().enumerate() {
-        let bn = super::krylov::norm(b);
+        let (mut r, mut error) = backward(&columns[c], b);
         for _ in 0..REFINEMENT_STEPS {
-            let mut r = super::krylov::residual(a, &columns[c], b);
-            let rn = super::krylov::norm(&r);
-            if bn == 0.0 || rn <= REFINED_ENOUGH * bn || !rn.is_finite() {
+            if !(error > REFINED_ENOUGH) {
                 break;
             }
             solve(&mut r, 1);
-            let before = rn;
             let candidate: Vec<f64> = columns[c].iter().zip(&r).map(|(xi, di)| xi + di).collect();
-            let after = super::krylov::norm(&super::krylov::residual(a, &candidate, b));
-            if after >= before {
+            let (next_r, next_error) = backward(&candidate, b);
+            if !(next_error < error) {
                 break;
             }
-            columns[c] = candidate;
+            (columns[c], r, error) = (candidate, next_r, next_error);
         }
     }
     columns

@@ -13,6 +13,10 @@ use rayon::prelude::*;
 
 use super::CsrMatrix;
 
+/// Restarts of BiCGSTAB from its current iterate when its residual recurrence has drifted from
+/// the true residual, at most.
+const MAX_RESTARTS: usize = 10;
+
 /// Values per chunk of a deterministic parallel dot product.
 const DOT_CHUNK: usize = 4096;
 
@@ -173,13 +177,26 @@ pub fn bicgstab(a: &CsrMatrix, b: &[f64], x0: Option<&[f64]>, params: &Iterative
     let n = x.len();
     let precondition = |v: &[f64]| -> Vec<f64> { v.iter().zip(&inv_diag).map(|(vi, di)| vi * di).collect() };
     let mut r = residual(a, &x, b);
-    let r_hat = r.clone();
+    let mut r_hat = r.clone();
     let (mut rho, mut alpha, mut omega) = (1.0f64, 1.0f64, 1.0f64);
     let mut v = vec![0.0; n];
     let mut p = vec![0.0; n];
-    for it in 0..max_iterations {
+    let mut restarts = 0;
+    let mut it = 0;
+    while it < max_iterations {
         if norm(&r) <= params.tolerance * bn {
-            return finish(a, b, x, it, params.tolerance, None);
+            // The recurrence says converged; the true residual decides. On nonnormal matrices
+            // the two drift apart: restart from the current iterate with its true residual.
+            let true_r = residual(a, &x, b);
+            if norm(&true_r) <= params.tolerance * bn || restarts == MAX_RESTARTS {
+                return finish(a, b, x, it, params.tolerance, Some("residual recurrence drifted from the true residual"));
+            }
+            restarts += 1;
+            r = true_r;
+            r_hat.clone_from(&r);
+            (rho, alpha, omega) = (1.0, 1.0, 1.0);
+            v.fill(0.0);
+            p.fill(0.0);
         }
         let rho_next = dot(&r_hat, &r);
         if rho_next == 0.0 || omega == 0.0 {
@@ -200,9 +217,15 @@ pub fn bicgstab(a: &CsrMatrix, b: &[f64], x0: Option<&[f64]>, params: &Iterative
         }
         alpha = rho / rv;
         let s: Vec<f64> = r.iter().zip(&v).map(|(ri, vi)| ri - alpha * vi).collect();
+        it += 1;
         if norm(&s) <= params.tolerance * bn {
             axpy(alpha, &p_hat, &mut x);
-            return finish(a, b, x, it + 1, params.tolerance, None);
+            r = residual(a, &x, b);
+            if norm(&r) <= params.tolerance * bn || restarts == MAX_RESTARTS {
+                return finish(a, b, x, it, params.tolerance, Some("residual recurrence drifted from the true residual"));
+            }
+            // Drifted: go on from x with the true residual (the check at the loop top restarts).
+            continue;
         }
         let s_hat = precondition(&s);
         let t = a.mul_vec(&s_hat);

@@ -7,12 +7,20 @@
 //!   which `laplacian` builds its matrices.
 //! * [`krylov`]: Jacobi-preconditioned conjugate gradients (SPD) and BiCGSTAB (nonsymmetric),
 //!   deterministic for any thread count, reporting iterations, residual and breakdowns.
+//! * [`direct`]: sparse Cholesky (AMD ordering, reusable symbolic factor) and LU (COLAMD,
+//!   partial pivoting) through faer, the only file that names faer types.
+//! * [`solve`]: [`solve_sparse`], which picks among the four from the matrix (symmetry,
+//!   diagonal dominance, the size of the factor against a memory budget) and reports what it
+//!   used, why, its residual and its time.
 
 pub mod direct;
 pub mod eigen3;
 pub mod krylov;
+pub mod solve;
 pub mod sparse;
 
 pub use eigen3::{symmetric_eigen3, symmetric_eigen3_jacobi, symmetric_eigenvalues3, SymmetricEigen3};
 pub use krylov::{bicgstab, conjugate_gradient, IterativeParams, IterativeSolution};
+pub use direct::{Cholesky, CholeskySymbolic, DirectError, LuFactor};
+pub use solve::{solve_sparse, SolveError, SolverChoice, SolverParams, SolverReport, SparseSolution};
 pub use sparse::{CsrMatrix, SparseError};

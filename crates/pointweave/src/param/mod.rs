@@ -16,9 +16,16 @@
 //! whose boundary is fixed at its own positions is reproduced by mean value, shape-preserving
 //! and cotangent weights); and a component attached at two points collapsing onto a segment.
 //!
-//! Solver: Jacobi-preconditioned BiCGSTAB (`linalg::krylov`) from the barycentre of the fixed
-//! images, to a relative residual of `1e-12`; the report says what was used. (The sparse direct
-//! LU of DESIGN.md comes with the faer solvers; until then this is the only path.)
+//! Solver: `linalg::solve_sparse`, which chooses from the matrix and reports its choice. The
+//! system is assembled from the *unnormalized* Laplacian rows `Σ_j w_ij (u_i − u_j) = 0` (the
+//! same solution as the row-normalized form): with weights that are symmetric on a symmetric
+//! stencil (uniform, reciprocal and cotangent weights on mesh 1-rings) the interior block is
+//! then symmetric positive definite (an irreducibly diagonally dominant M-matrix for positive
+//! weights; the Dirichlet stiffness matrix for cotangent weights) and gets a sparse Cholesky
+//! factor, several times cheaper than the LU that the nonsymmetric mean-value and
+//! shape-preserving systems need. One factorization serves both coordinates. Iterative solves
+//! (when the factors would not fit in memory) start from the barycentre of the fixed images and
+//! run to a relative residual of `1e-12`.
 
 pub mod border;
 
@@ -27,7 +34,7 @@ use std::time::Instant;
 pub use border::{border_positions, BorderError, BorderShape, Spacing};
 
 use crate::laplacian::{laplacian_rows, LaplacianError, Normalization, Stencils, WeightKind};
-use crate::linalg::{bicgstab, CsrMatrix, IterativeParams};
+use crate::linalg::{solve_sparse, CsrMatrix, IterativeParams, SolveError, SolverParams, SolverReport};
 use crate::types::Point3;
 
 /// Options of [`convex_combination_map`].
@@ -38,8 +45,8 @@ pub struct ConvexMapParams {
     /// Accept negative weights (cotangent weights on obtuse triangles); the map is then no
     /// longer a convex combination and may fold. Default `false`: they are an error.
     pub allow_negative_weights: bool,
-    /// Stopping rule of the iterative solve. Default relative residual `1e-12`.
-    pub solver: IterativeParams,
+    /// The solver (default automatic; iterative solves to a relative residual of `1e-12`).
+    pub solver: SolverParams,
 }
 
 impl Default for ConvexMapParams {
@@ -47,7 +54,10 @@ impl Default for ConvexMapParams {
         ConvexMapParams {
             weights: WeightKind::MeanValue,
             allow_negative_weights: false,
-            solver: IterativeParams { tolerance: 1e-12, max_iterations: None },
+            solver: SolverParams {
+                iterative: IterativeParams { tolerance: 1e-12, max_iterations: None },
+                ..SolverParams::default()
+            },
         }
     }
 }
@@ -100,33 +110,9 @@ pub enum ParamError {
         /// The weight kind.
         kind: WeightKind,
     },
-    /// The iterative solve did not reach its tolerance.
-    #[error("the solve stopped at relative residual {residual:e} after {iterations} iterations ({reason})")]
-    NotConverged {
-        /// Relative residual reached.
-        residual: f64,
-        /// Iterations done.
-        iterations: usize,
-        /// Why it stopped.
-        reason: &'static str,
-    },
-}
-
-/// What the solve used and reached.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct SolveReport {
-    /// The method.
-    pub method: &'static str,
-    /// Unknowns (free points).
-    pub unknowns: usize,
-    /// Stored entries of the system matrix.
-    pub nonzeros: usize,
-    /// Iterations for the u and v coordinates.
-    pub iterations: [usize; 2],
-    /// The larger relative residual of the two solves.
-    pub relative_residual: f64,
-    /// Wall time of assembly and solve, seconds.
-    pub seconds: f64,
+    /// The linear solve failed.
+    #[error(transparent)]
+    Solve(#[from] SolveError),
 }
 
 /// A convex combination map.
@@ -134,8 +120,10 @@ pub struct SolveReport {
 pub struct ConvexMap {
     /// Parameter position of every point (fixed points at their given positions).
     pub uv: Vec<[f64; 2]>,
-    /// The solve.
-    pub solve: SolveReport,
+    /// The linear solve: method, why, residual, times.
+    pub solve: SolverReport,
+    /// Time to build the weights and the system, seconds.
+    pub assembly_seconds: f64,
     /// Negative weights used (only with `allow_negative_weights`).
     pub negative_weights: usize,
 }
@@ -171,7 +159,7 @@ pub fn convex_combination_map(
         fixed_slot[p as usize] = k as u32;
     }
     let free: Vec<bool> = fixed_slot.iter().map(|&s| s == u32::MAX).collect();
-    let l = laplacian_rows(points, stencils, params.weights, Normalization::RowNormalized, &free)?;
+    let l = laplacian_rows(points, stencils, params.weights, Normalization::Unnormalized, &free)?;
     if l.negative_weights > 0 && !params.allow_negative_weights {
         let point = (0..n)
             .find(|&i| {
@@ -180,6 +168,11 @@ pub fn convex_combination_map(
             })
             .unwrap_or(0);
         return Err(ParamError::NegativeWeights { point, count: l.negative_weights, kind: params.weights });
+    }
+    // A free point whose weights do not sum to a positive value (possible with cotangent
+    // weights) has no convex combination: the same error as the row normalization gives.
+    if let Some(point) = (0..n).find(|&i| free[i] && !stencils.of(i).is_empty() && !(l.matrix.get(i, i) > 0.0)) {
+        return Err(LaplacianError::NonPositiveSum { point, sum: l.matrix.get(point, point) }.into());
     }
     check_boundary_connected(stencils, &free)?;
     // Renumber the free points 0..m and split each row into the system and the right-hand side.
@@ -212,33 +205,15 @@ pub fn convex_combination_map(
     let mut uv: Vec<[f64; 2]> = (0..n)
         .map(|i| if free[i] { [centre[0] / k, centre[1] / k] } else { positions[fixed_slot[i] as usize] })
         .collect();
-    let mut iterations = [0; 2];
-    let mut residual = 0.0f64;
-    for c in 0..2 {
-        let x0 = vec![centre[c] / k; m];
-        let s = bicgstab(&a, &rhs[c], Some(&x0), &params.solver);
-        if !s.converged {
-            return Err(ParamError::NotConverged {
-                residual: s.relative_residual,
-                iterations: s.iterations,
-                reason: s.breakdown.unwrap_or("tolerance not reached"),
-            });
-        }
-        iterations[c] = s.iterations;
-        residual = residual.max(s.relative_residual);
+    let assembly_seconds = start.elapsed().as_secs_f64();
+    let x0: Vec<Vec<f64>> = (0..2).map(|c| vec![centre[c] / k; m]).collect();
+    let solution = solve_sparse(&a, &[&rhs[0], &rhs[1]], Some(&[&x0[0], &x0[1]]), &params.solver)?;
+    for (c, x) in solution.x.iter().enumerate() {
         for (r, &i) in free_points.iter().enumerate() {
-            uv[i][c] = s.x[r];
+            uv[i][c] = x[r];
         }
     }
-    let solve = SolveReport {
-        method: "bicgstab (Jacobi)",
-        unknowns: m,
-        nonzeros: a.nnz(),
-        iterations,
-        relative_residual: residual,
-        seconds: start.elapsed().as_secs_f64(),
-    };
-    Ok(ConvexMap { uv, solve, negative_weights: l.negative_weights })
+    Ok(ConvexMap { uv, solve: solution.report, assembly_seconds, negative_weights: l.negative_weights })
 }
 
 /// Reverse breadth-first search from the fixed points along the stencils' directed edges
