@@ -5,7 +5,7 @@
 use pointweave::laplacian::{
     laplacian, laplacian_rows, LaplacianError, Normalization, StencilError, Stencils, WeightKind,
 };
-use pointweave::TriMesh;
+use pointweave::{Point3, Polyline, TriMesh};
 use pointweave_testkit::meshes;
 
 fn jittered_grid(n: usize, seed: u64) -> TriMesh {
@@ -137,5 +137,64 @@ fn unordered_stencils_and_bad_input_are_named_errors() {
     assert!(matches!(
         laplacian(&mesh.vertices[..3], &rings, WeightKind::Uniform, Normalization::Unnormalized),
         Err(LaplacianError::LengthMismatch { .. })
+    ));
+}
+
+/// §9.2: on a polyline, reciprocal weights are the chord-ratio weights, so the row-normalized
+/// Laplacian vanishes on a nonuniformly sampled straight line (the Laplacian vector is a
+/// multiple of the second divided difference with respect to chord length) and is the
+/// `h₋ h₊ / 2`-scaled second divided difference on a parabola; closed polylines wrap, networks
+/// join at junctions, and the path graph with uniform weights gives second differences.
+#[test]
+fn polyline_curve_network_and_path_graph_stencils() {
+    let ts = [0.0, 0.1, 0.35, 0.4, 0.9, 1.7, 1.75];
+    let line: Vec<Point3> = ts.iter().map(|&t| Point3::new(1.0 + 2.0 * t, -t, 0.5 * t)).collect();
+    let open = Polyline { indices: (0..7).collect(), closed: false };
+    let stencils = Stencils::from_polylines(7, std::slice::from_ref(&open)).unwrap();
+    assert_eq!(stencils.of(0), &[1]);
+    assert_eq!(stencils.of(3), &[2, 4]);
+    let l = laplacian(&line, &stencils, WeightKind::Reciprocal, Normalization::RowNormalized).unwrap();
+    for i in 1..6 {
+        let h_minus = ts[i] - ts[i - 1];
+        let h_plus = ts[i + 1] - ts[i];
+        assert!((l.matrix.get(i, i - 1) + h_plus / (h_minus + h_plus)).abs() < 1e-12, "row {i}");
+        let lx: Point3 = (0..7).map(|j| line[j] * l.matrix.get(i, j)).sum();
+        assert!(lx.length() < 1e-12, "row {i}: {lx:?}");
+    }
+    // A parabola y = x²: (L y)_i = −(h₋ h₊ / 2) · (second divided difference) = −h₋ h₊.
+    let parabola: Vec<Point3> = ts.iter().map(|&t| Point3::new(t, t * t, 0.0)).collect();
+    let l = laplacian(&parabola, &stencils, WeightKind::Reciprocal, Normalization::RowNormalized).unwrap();
+    for i in 1..6 {
+        let (h_minus, h_plus) = (ts[i] - ts[i - 1], ts[i + 1] - ts[i]);
+        let ly: f64 = (0..7).map(|j| parabola[j].y * l.matrix.get(i, j)).sum();
+        // Chord lengths are not the x steps on a parabola: compare with the chords.
+        let (c_minus, c_plus) = ((parabola[i] - parabola[i - 1]).length(), (parabola[i + 1] - parabola[i]).length());
+        let expected = parabola[i].y
+            - (c_plus * parabola[i - 1].y + c_minus * parabola[i + 1].y) / (c_minus + c_plus);
+        assert!((ly - expected).abs() < 1e-12 && expected < 0.0, "row {i}: {ly} vs {expected} ({h_minus}, {h_plus})");
+    }
+    // Closed: the ends become neighbours.
+    let closed = Stencils::from_polylines(7, &[Polyline { indices: (0..7).collect(), closed: true }]).unwrap();
+    assert_eq!(closed.of(0), &[1, 6]);
+    // A network: two polylines meeting at vertex 3, one vertex (7) on none.
+    let network =
+        [Polyline { indices: vec![0, 1, 2, 3], closed: false }, Polyline { indices: vec![4, 5, 3, 6], closed: false }];
+    let s = Stencils::from_polylines(8, &network).unwrap();
+    assert_eq!(s.of(3), &[2, 5, 6]);
+    assert!(s.of(7).is_empty());
+    assert!(matches!(
+        Stencils::from_polylines(3, &network),
+        Err(LaplacianError::NeighbourOutOfRange { neighbour: 3, points: 3, .. })
+    ));
+    // Path graph, uniform weights: x_i − (x_{i−1} + x_{i+1}) / 2.
+    let path = Stencils::path(5);
+    let signal: Vec<Point3> = (0..5).map(|i| Point3::new(i as f64, 0.0, 0.0)).collect();
+    let l = laplacian(&signal, &path, WeightKind::Uniform, Normalization::RowNormalized).unwrap();
+    assert_eq!((l.matrix.get(2, 1), l.matrix.get(2, 2), l.matrix.get(2, 3)), (-0.5, 1.0, -0.5));
+    assert_eq!((l.matrix.get(0, 0), l.matrix.get(0, 1)), (1.0, -1.0));
+    // Ordered weights need rings, which curves do not have.
+    assert!(matches!(
+        laplacian(&signal, &path, WeightKind::MeanValue, Normalization::RowNormalized),
+        Err(LaplacianError::NeedsOrder { .. })
     ));
 }

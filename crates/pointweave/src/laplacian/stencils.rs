@@ -1,11 +1,20 @@
 //! Stencils: for every point, its neighbours, as a ring in cyclic order (mesh 1-rings, Delaunay
-//! neighbourhoods) or as an unordered set (kNN).
+//! neighbourhoods) or as an unordered set (kNN, graphs, polylines, curve networks, path graphs).
+//!
+//! Curves (ALGORITHMS.md §9.2): a polyline vertex's stencil is its predecessor and successor, so
+//! reciprocal weights give the chord-ratio weights `w_{i,i−1} = h₊/(h₋ + h₊)`,
+//! `w_{i,i+1} = h₋/(h₋ + h₊)` after row normalization (the point dividing the chord
+//! `p_{i−1} p_{i+1}` in the ratio `h₋ : h₊`). A curve network's junction has every incident
+//! polyline's neighbour in its stencil (fixing junctions instead is the solver's choice: fixed
+//! points). A path graph `0 − 1 − … − n−1` with uniform weights gives second differences, the
+//! Whittaker–Henderson smoother of histograms and signals.
 
 use super::LaplacianError;
 use crate::local_delaunay::DelaunayNeighbourhoods;
 use crate::mesh::MeshTopology;
 use crate::neighbourhood::Neighbourhoods;
-use crate::types::TriMesh;
+use crate::graph::CsrGraph;
+use crate::types::{Polyline, TriMesh};
 
 /// The neighbours of every point in CSR form, with whether they form a ring (see
 /// [`super::weights`]).
@@ -46,6 +55,45 @@ impl Stencils {
             closed: vec![false; nb.len()],
             ordered: false,
         }
+    }
+
+    /// Unordered stencils from an undirected graph: every vertex's neighbours in the graph (a
+    /// curve network, the symmetrized kNN graph, any graph).
+    pub fn from_graph(graph: &CsrGraph) -> Self {
+        Stencils {
+            offsets: graph.offsets.clone(),
+            indices: graph.targets.clone(),
+            closed: vec![false; graph.len()],
+            ordered: false,
+        }
+    }
+
+    /// The stencils of polylines (a curve or a curve network) on `points` vertices: every vertex
+    /// has its neighbours along every polyline through it (closed polylines wrap around);
+    /// vertices on no polyline get empty stencils.
+    ///
+    /// # Errors
+    /// [`LaplacianError::NeighbourOutOfRange`] for a polyline index `≥ points`.
+    pub fn from_polylines(points: usize, polylines: &[Polyline]) -> Result<Self, LaplacianError> {
+        let mut edges = Vec::new();
+        for line in polylines {
+            let v = &line.indices;
+            if let Some(&bad) = v.iter().find(|&&i| i as usize >= points) {
+                return Err(LaplacianError::NeighbourOutOfRange { point: v[0] as usize, neighbour: bad, points });
+            }
+            edges.extend(v.windows(2).map(|w| [w[0], w[1]]));
+            if line.closed && v.len() > 2 {
+                edges.push([v[v.len() - 1], v[0]]);
+            }
+        }
+        let graph = CsrGraph::from_edges(points, &edges).expect("indices were checked");
+        Ok(Self::from_graph(&graph))
+    }
+
+    /// The path graph `0 − 1 − … − n−1`: the stencil of a 1D signal or histogram.
+    pub fn path(n: usize) -> Self {
+        let line = Polyline { indices: (0..n as u32).collect(), closed: false };
+        Self::from_polylines(n, &[line]).expect("indices are in range")
     }
 
     /// Rings from Delaunay neighbourhoods (closed unless the fan is open; a collinear fan gives an
