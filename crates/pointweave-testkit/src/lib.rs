@@ -75,6 +75,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod curves;
 pub mod files;
 pub mod graphs;
 pub mod meshes;

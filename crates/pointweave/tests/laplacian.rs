@@ -169,8 +169,7 @@ fn polyline_curve_network_and_path_graph_stencils() {
         let ly: f64 = (0..7).map(|j| parabola[j].y * l.matrix.get(i, j)).sum();
         // Chord lengths are not the x steps on a parabola: compare with the chords.
         let (c_minus, c_plus) = ((parabola[i] - parabola[i - 1]).length(), (parabola[i + 1] - parabola[i]).length());
-        let expected = parabola[i].y
-            - (c_plus * parabola[i - 1].y + c_minus * parabola[i + 1].y) / (c_minus + c_plus);
+        let expected = parabola[i].y - (c_plus * parabola[i - 1].y + c_minus * parabola[i + 1].y) / (c_minus + c_plus);
         assert!((ly - expected).abs() < 1e-12 && expected < 0.0, "row {i}: {ly} vs {expected} ({h_minus}, {h_plus})");
     }
     // Closed: the ends become neighbours.

@@ -9,11 +9,11 @@ use std::path::PathBuf;
 use clap::{Args, ValueEnum};
 use pointweave::io::Dataset;
 use pointweave::laplacian::{Stencils, WeightKind};
+use pointweave::linalg::SolverChoice;
 use pointweave::mesh::{boundary_loops, orient_consistently};
 use pointweave::param::{
     border_positions, convex_combination_map, flipped_triangles, BorderShape, ConvexMapParams, Spacing,
 };
-use pointweave::linalg::SolverChoice;
 use pointweave::progress::Progress;
 use pointweave::{Point3, TriMesh};
 use serde_json::json;

@@ -10,10 +10,10 @@
 //! Whittaker–Henderson smoother of histograms and signals.
 
 use super::LaplacianError;
+use crate::graph::CsrGraph;
 use crate::local_delaunay::DelaunayNeighbourhoods;
 use crate::mesh::MeshTopology;
 use crate::neighbourhood::Neighbourhoods;
-use crate::graph::CsrGraph;
 use crate::types::{Polyline, TriMesh};
 
 /// The neighbours of every point in CSR form, with whether they form a ring (see

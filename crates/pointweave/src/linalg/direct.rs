@@ -200,8 +200,9 @@ impl CholeskySymbolic {
         values.try_reserve_exact(self.symbolic.len_val()).map_err(|_| DirectError::OutOfMemory)?;
         values.resize(self.symbolic.len_val(), 0.0);
         let par = Par::rayon(0);
-        let mut scratch = MemBuffer::try_new(self.symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()))
-            .map_err(|_| DirectError::OutOfMemory)?;
+        let mut scratch =
+            MemBuffer::try_new(self.symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()))
+                .map_err(|_| DirectError::OutOfMemory)?;
         self.symbolic
             .factorize_numeric_llt(
                 &mut values,
@@ -273,10 +274,11 @@ impl LuFactor {
         }
         let structure = pattern(n, &col_ptr, a);
         let symbolic = SymbolicLu::try_new(structure)?;
-        let lu = Lu::try_new_with_symbolic(symbolic, SparseColMatRef::new(structure, &a.values)).map_err(|e| match e {
-            faer::sparse::linalg::LuError::SymbolicSingular { index } => DirectError::Singular { step: index },
-            faer::sparse::linalg::LuError::Generic(g) => g.into(),
-        })?;
+        let lu =
+            Lu::try_new_with_symbolic(symbolic, SparseColMatRef::new(structure, &a.values)).map_err(|e| match e {
+                faer::sparse::linalg::LuError::SymbolicSingular { index } => DirectError::Singular { step: index },
+                faer::sparse::linalg::LuError::Generic(g) => g.into(),
+            })?;
         let factor = LuFactor { lu: Some(lu), n };
         // Partial pivoting meets an exactly zero column of the Schur complement without failing
         // and leaves infinities in the factors: find out with a probe solve.
@@ -381,7 +383,8 @@ mod tests {
         let a = CsrMatrix::from_rows(3, vec![vec![(0, 1.0)], vec![], vec![(2, 1.0)]]).unwrap();
         assert!(matches!(LuFactor::factor(&a), Err(DirectError::Singular { .. })));
         // Numerically singular: two equal rows.
-        let a = CsrMatrix::from_rows(3, vec![vec![(0, 1.0), (1, 2.0)], vec![(0, 1.0), (1, 2.0)], vec![(2, 1.0)]]).unwrap();
+        let a =
+            CsrMatrix::from_rows(3, vec![vec![(0, 1.0), (1, 2.0)], vec![(0, 1.0), (1, 2.0)], vec![(2, 1.0)]]).unwrap();
         assert!(matches!(LuFactor::factor(&a), Err(DirectError::Singular { .. })), "{:?}", LuFactor::factor(&a));
         let nan = CsrMatrix::from_rows(1, vec![vec![(0, f64::NAN)]]).unwrap();
         assert_eq!(LuFactor::factor(&nan).unwrap_err(), DirectError::NonFinite { row: 0 });

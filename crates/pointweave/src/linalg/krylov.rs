@@ -189,7 +189,14 @@ pub fn bicgstab(a: &CsrMatrix, b: &[f64], x0: Option<&[f64]>, params: &Iterative
             // the two drift apart: restart from the current iterate with its true residual.
             let true_r = residual(a, &x, b);
             if norm(&true_r) <= params.tolerance * bn || restarts == MAX_RESTARTS {
-                return finish(a, b, x, it, params.tolerance, Some("residual recurrence drifted from the true residual"));
+                return finish(
+                    a,
+                    b,
+                    x,
+                    it,
+                    params.tolerance,
+                    Some("residual recurrence drifted from the true residual"),
+                );
             }
             restarts += 1;
             r = true_r;
@@ -222,7 +229,14 @@ pub fn bicgstab(a: &CsrMatrix, b: &[f64], x0: Option<&[f64]>, params: &Iterative
             axpy(alpha, &p_hat, &mut x);
             r = residual(a, &x, b);
             if norm(&r) <= params.tolerance * bn || restarts == MAX_RESTARTS {
-                return finish(a, b, x, it, params.tolerance, Some("residual recurrence drifted from the true residual"));
+                return finish(
+                    a,
+                    b,
+                    x,
+                    it,
+                    params.tolerance,
+                    Some("residual recurrence drifted from the true residual"),
+                );
             }
             // Drifted: go on from x with the true residual (the check at the loop top restarts).
             continue;

@@ -319,7 +319,8 @@ pub fn solve_sparse(
                     format!("symmetric and strongly diagonally dominant (off-diagonal/diagonal ≤ {rho:.3})");
             }
             (None, Some(_)) => {
-                let s = CholeskySymbolic::analyse(a).map_err(|source| SolveError::Direct { method: "cholesky", source })?;
+                let s =
+                    CholeskySymbolic::analyse(a).map_err(|source| SolveError::Direct { method: "cholesky", source })?;
                 let bytes = s.factor_nonzeros().saturating_mul(FACTOR_ENTRY_BYTES);
                 report.factor_nonzeros = Some(s.factor_nonzeros());
                 if bytes <= budget {

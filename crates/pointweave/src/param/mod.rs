@@ -8,6 +8,8 @@
 //!   point; otherwise the matrix is singular, and the error names the smallest point that is
 //!   not), and weights must be positive unless negative ones (cotangent) are explicitly allowed.
 //!   The system `(I − W_II) U_I = W_IB U_B` is one matrix for both coordinates.
+//! * [`curve`]: polygonal curve reconstruction, the 1D map (§3.6.2): unorganized points of an open
+//!   curve in their order along it.
 //! * [`flipped_triangles`]: the triangles of a mesh whose image is reversed or degenerate.
 //!
 //! The theorems the tests check (§3.4): the maximum principle (every free image in the convex
@@ -28,10 +30,12 @@
 //! run to a relative residual of `1e-12`.
 
 pub mod border;
+pub mod curve;
 
 use std::time::Instant;
 
 pub use border::{border_positions, BorderError, BorderShape, Spacing};
+pub use curve::{reconstruct_curve, CurveError, CurveOrder, CurveParams};
 
 use crate::laplacian::{laplacian_rows, LaplacianError, Normalization, Stencils, WeightKind};
 use crate::linalg::{solve_sparse, CsrMatrix, IterativeParams, SolveError, SolverParams, SolverReport};

@@ -1,0 +1,407 @@
+//! Polygonal curve reconstruction (thesis §3.6.2; ALGORITHMS.md §3.6.2): orders unorganized
+//! points sampled, with noise, from one open curve in 2D or 3D, by the one-dimensional convex
+//! combination map.
+//!
+//! Pipeline of [`reconstruct_curve`]:
+//! 1. **Duplicates**: exactly coincident points are found by sorting and share one parameter
+//!    (they are adjacent in the output order); the rest works on distinct points.
+//! 2. **Neighbours**: the `k` nearest neighbours (default 6, the thesis's 4–8), symmetrized into
+//!    the undirected kNN graph. A graph in several pieces is an error naming their number (the
+//!    sample has gaps wider than the neighbourhoods reach, or holds several curves).
+//! 3. **Ends**: given, or found as the two ends of a longest shortest path (a double sweep of
+//!    Dijkstra with Euclidean edge lengths, which for an open curve runs from one tip to the
+//!    other). Each end must have a one-sided neighbourhood: `|mean(p_j − p_i)| / mean|p_j − p_i|`
+//!    at least [`END_ONE_SIDEDNESS`] (it is near 1 at a tip and near 0 inside a curve). When the
+//!    found ends are not one-sided the points look like a closed curve, which the 1D map cannot
+//!    order (it folds a loop onto a segment): that is an error, pointing to the boundary-loop
+//!    machinery of chapters 4–5; user-given ends are not checked.
+//! 4. **The map**: `t = 0` and `t = 1` at the ends, every other point the reciprocal-distance
+//!    weighted average of its graph neighbours (`param::convex_combination_map` in one
+//!    coordinate). The weights are symmetric on the symmetric graph, so the system gets a sparse
+//!    Cholesky factor, nearly banded for a curve.
+//! 5. **Refinement** (ours, [`CurveParams::refine_passes`], default 2): the harmonic parameter
+//!    orders the points globally, but inside a noisy band it fluctuates by about one spacing, so
+//!    neighbours along the curve can swap. Each pass smooths the ordered points by a moving
+//!    average over `2k + 1` of them and re-sorts the points by the arc length of their projection
+//!    as the arc length of a local principal-direction fit ([`CurveParams::refine_window`]). For
+//!    noise across the curve this recovers the true order exactly where the harmonic map alone
+//!    swaps neighbours. Measured on the two-armed Fermat spiral with three windings per arm and
+//!    uniform noise across the curve of amplitude `δ` = a quarter of the narrowest gap
+//!    (`tests/curve.rs`): the order is exact (Kendall τ = 1) up to `δ` ≈ 3 spacings along the
+//!    curve with the default window; at 4.8 spacings 6 of 6000 neighbours swap (window 24 fixes
+//!    that case, but at 8 spacings even it leaves 8 swaps), because near the spiral's centre the
+//!    curve bends too fast for a window long enough to average the noise. Sparser than about
+//!    1.5 spacings per quarter gap, the k-nearest-neighbour graph joins the arms: the result
+//!    then has a long edge and [`CurveOrder::longest_edge_ratio`] says so.
+//! 6. **Diagnostics**: the longest edge of the result against the median edge; an edge much longer
+//!    than the median usually means the order jumped between two nearby branches.
+//!
+//! The result does not depend on the thread count or, as a set of (point, position) pairs, on the
+//! input order (ties are broken by point index only between exactly equal parameters).
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use rayon::prelude::*;
+
+use super::{convex_combination_map, ConvexMapParams, ParamError};
+use crate::graph::{connected_components, CsrGraph};
+use crate::laplacian::{Stencils, WeightKind};
+use crate::linalg::{symmetric_eigen3, SolverReport};
+use crate::neighbourhood::{compute, Neighbourhood};
+use crate::progress::NoProgress;
+use crate::spatial::KdTree;
+use crate::types::Point3;
+
+/// Smallest one-sidedness of an end point found automatically (step 3 of the module docs).
+pub const END_ONE_SIDEDNESS: f64 = 0.35;
+
+/// Options of [`reconstruct_curve`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CurveParams {
+    /// Neighbours per point. Default 6.
+    pub k: usize,
+    /// The two end points, or `None` (the default) to find them.
+    pub ends: Option<[u32; 2]>,
+    /// Projection refinement passes (module docs, step 5). Default 2; 0 keeps the order of the
+    /// harmonic map.
+    pub refine_passes: usize,
+    /// Half-width `w` of the refinement windows in points (`2w + 1` points each). Default 16
+    /// (module docs: what it reaches).
+    pub refine_window: usize,
+    /// The map's options (weights: reciprocal distance; solver automatic).
+    pub map: ConvexMapParams,
+}
+
+impl Default for CurveParams {
+    fn default() -> Self {
+        CurveParams {
+            k: 6,
+            ends: None,
+            refine_passes: 2,
+            refine_window: 16,
+            map: ConvexMapParams { weights: WeightKind::Reciprocal, ..ConvexMapParams::default() },
+        }
+    }
+}
+
+/// Why a curve could not be reconstructed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CurveError {
+    /// Fewer than two distinct points.
+    #[error("a curve needs at least 2 distinct points, got {distinct}")]
+    TooFewPoints {
+        /// Distinct points.
+        distinct: usize,
+    },
+    /// A coordinate is NaN or infinite.
+    #[error("point {point} has a non-finite coordinate")]
+    NonFinite {
+        /// The point.
+        point: usize,
+    },
+    /// `k` is zero.
+    #[error("k must be at least 1")]
+    ZeroK,
+    /// A given end does not exist, or both ends are the same point.
+    #[error("bad end points {ends:?} for {points} points (they must be two different existing points)")]
+    BadEnds {
+        /// The ends given.
+        ends: [u32; 2],
+        /// Number of points.
+        points: usize,
+    },
+    /// The neighbourhood graph falls apart.
+    #[error(
+        "the {k}-nearest-neighbour graph has {pieces} separate pieces (point {point} is not connected to point \
+         {other}): the sample has gaps wider than the neighbourhoods, or holds several curves; try a larger k"
+    )]
+    Disconnected {
+        /// Number of pieces.
+        pieces: usize,
+        /// A point of the first piece.
+        other: usize,
+        /// A point in another piece.
+        point: usize,
+        /// The k used.
+        k: usize,
+    },
+    /// No end points: the points look like a closed curve.
+    #[error(
+        "no curve ends found (the farthest-apart points {ends:?} have one-sidedness {one_sidedness:.2?}, below \
+         {END_ONE_SIDEDNESS}): the points look like a closed curve, which the 1D map cannot order; give the ends \
+         explicitly, or order closed curves with the boundary-loop machinery (chapters 4-5)"
+    )]
+    LooksClosed {
+        /// The farthest-apart points.
+        ends: [u32; 2],
+        /// Their one-sidedness.
+        one_sidedness: [f64; 2],
+    },
+    /// The map failed.
+    #[error(transparent)]
+    Map(#[from] ParamError),
+}
+
+/// An ordered curve.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CurveOrder {
+    /// Every input point once, in order along the curve from `ends[0]` to `ends[1]`.
+    pub order: Vec<u32>,
+    /// Parameter of every input point in `[0, 1]`: after refinement the normalized arc length of
+    /// its projection, else the harmonic map's value.
+    pub t: Vec<f64>,
+    /// The end points (input indices).
+    pub ends: [u32; 2],
+    /// Whether the ends were found (rather than given).
+    pub ends_found: bool,
+    /// One-sidedness of the two ends (1 at a clean tip).
+    pub end_one_sidedness: [f64; 2],
+    /// Points that coincide exactly with an earlier one.
+    pub duplicates: usize,
+    /// Edges of the undirected kNN graph.
+    pub graph_edges: usize,
+    /// The linear solve.
+    pub solve: SolverReport,
+    /// Points whose position in the order changed in the refinement passes.
+    pub refined_moves: usize,
+    /// Longest edge of the polyline over its median edge.
+    pub longest_edge_ratio: f64,
+}
+
+impl CurveOrder {
+    /// The ordered polyline (open).
+    pub fn polyline(&self) -> crate::types::Polyline {
+        crate::types::Polyline { indices: self.order.clone(), closed: false }
+    }
+}
+
+/// Representative (smallest index of its exact-coordinate class) of every point.
+fn representatives(points: &[Point3]) -> Vec<u32> {
+    let key = |p: &Point3| [p.x, p.y, p.z].map(|c| if c == 0.0 { 0 } else { c.to_bits() });
+    let mut idx: Vec<u32> = (0..points.len() as u32).collect();
+    idx.par_sort_unstable_by(|&a, &b| key(&points[a as usize]).cmp(&key(&points[b as usize])).then(a.cmp(&b)));
+    let mut rep: Vec<u32> = (0..points.len() as u32).collect();
+    for w in idx.windows(2) {
+        if key(&points[w[0] as usize]) == key(&points[w[1] as usize]) {
+            rep[w[1] as usize] = rep[w[0] as usize];
+        }
+    }
+    rep
+}
+
+#[derive(PartialEq)]
+struct Item(f64, u32);
+impl Eq for Item {}
+impl PartialOrd for Item {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Item {
+    fn cmp(&self, other: &Self) -> Ordering {
+        // Min-heap on distance, then index.
+        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
+    }
+}
+
+/// The vertex farthest from `source` along the graph (Euclidean edge lengths; ties: smallest
+/// index).
+fn farthest(graph: &CsrGraph, points: &[Point3], source: u32) -> u32 {
+    let mut dist = vec![f64::INFINITY; graph.len()];
+    let mut heap = BinaryHeap::new();
+    dist[source as usize] = 0.0;
+    heap.push(Item(0.0, source));
+    while let Some(Item(d, v)) = heap.pop() {
+        if d > dist[v as usize] {
+            continue;
+        }
+        for &w in graph.neighbours(v as usize) {
+            let nd = d + (points[v as usize] - points[w as usize]).length();
+            if nd < dist[w as usize] {
+                dist[w as usize] = nd;
+                heap.push(Item(nd, w));
+            }
+        }
+    }
+    (0..graph.len() as u32).max_by(|&a, &b| dist[a as usize].total_cmp(&dist[b as usize]).then(b.cmp(&a))).unwrap_or(0)
+}
+
+fn one_sidedness(points: &[Point3], graph: &CsrGraph, i: u32) -> f64 {
+    let nb = graph.neighbours(i as usize);
+    if nb.is_empty() {
+        return 0.0;
+    }
+    let p = points[i as usize];
+    let sum: Point3 = nb.iter().map(|&j| points[j as usize] - p).sum();
+    let len: f64 = nb.iter().map(|&j| (points[j as usize] - p).length()).sum();
+    if len == 0.0 {
+        0.0
+    } else {
+        sum.length() / len
+    }
+}
+
+/// One refinement pass (module docs, step 5): returns the new order and its parameters.
+///
+/// For the point of rank `r`, the window of ranks `r − w ..= r + w` gives a centroid `m_r` and a
+/// principal direction `d_r` (oriented from the window's first point to its last); the point's
+/// parameter is `A(r) + (p − m_r)·d_r`, with `A` the arc length of the centroid polyline. The
+/// direction comes from `2w + 1` points, so its error, and the error it causes in the
+/// parameter, shrinks with the window; the window is centred on the point, so the curvature of
+/// the curve does not bias it to first order.
+fn refine(points: &[Point3], order: &[u32], w: usize) -> (Vec<u32>, Vec<f64>) {
+    let m = order.len();
+    let q: Vec<Point3> = order.iter().map(|&i| points[i as usize]).collect();
+    let frames: Vec<(Point3, Point3)> = (0..m)
+        .into_par_iter()
+        .with_min_len(2048)
+        .map(|r| {
+            let lo = r.saturating_sub(w);
+            let hi = (r + w + 1).min(m);
+            let window = &q[lo..hi];
+            let centre: Point3 = window.iter().copied().sum::<Point3>() / window.len() as f64;
+            let mut c = [[0.0; 3]; 3];
+            for p in window {
+                let d = (*p - centre).to_array();
+                for (a, row) in c.iter_mut().enumerate() {
+                    for (b, v) in row.iter_mut().enumerate() {
+                        *v += d[a] * d[b];
+                    }
+                }
+            }
+            let mut dir = symmetric_eigen3(c).vectors[2];
+            if !dir.is_finite() || dir == Point3::ZERO {
+                dir = (window[window.len() - 1] - window[0]).normalize_or_zero();
+            }
+            if dir.dot(window[window.len() - 1] - window[0]) < 0.0 {
+                dir = -dir;
+            }
+            (centre, dir)
+        })
+        .collect();
+    let mut arc = vec![0.0; m];
+    for r in 1..m {
+        arc[r] = arc[r - 1] + (frames[r].0 - frames[r - 1].0).length();
+    }
+    let s: Vec<f64> = (0..m).map(|r| arc[r] + (q[r] - frames[r].0).dot(frames[r].1)).collect();
+    let mut ranks: Vec<usize> = (0..m).collect();
+    ranks.sort_by(|&a, &b| s[a].total_cmp(&s[b]).then(a.cmp(&b)));
+    (ranks.iter().map(|&r| order[r]).collect(), ranks.iter().map(|&r| s[r]).collect())
+}
+
+/// Orders `points`, sampled from one open curve, along it (module docs).
+///
+/// # Errors
+/// [`CurveError`]: too few distinct points, non-finite coordinates, bad ends, a disconnected
+/// neighbourhood graph, no one-sided ends found (a closed curve), or a failed solve.
+pub fn reconstruct_curve(points: &[Point3], params: &CurveParams) -> Result<CurveOrder, CurveError> {
+    let n = points.len();
+    if let Some(point) = points.iter().position(|p| !p.is_finite()) {
+        return Err(CurveError::NonFinite { point });
+    }
+    if params.k == 0 {
+        return Err(CurveError::ZeroK);
+    }
+    if let Some(ends) = params.ends {
+        if ends[0] == ends[1] || ends.iter().any(|&e| e as usize >= n) {
+            return Err(CurveError::BadEnds { ends, points: n });
+        }
+    }
+    let rep = representatives(points);
+    let distinct: Vec<u32> = (0..n as u32).filter(|&i| rep[i as usize] == i).collect();
+    let m = distinct.len();
+    if m < 2 {
+        return Err(CurveError::TooFewPoints { distinct: m });
+    }
+    let mut local = vec![u32::MAX; n];
+    for (r, &i) in distinct.iter().enumerate() {
+        local[i as usize] = r as u32;
+    }
+    let local_of = |i: u32| local[rep[i as usize] as usize];
+    if let Some(ends) = params.ends {
+        if local_of(ends[0]) == local_of(ends[1]) {
+            return Err(CurveError::BadEnds { ends, points: n });
+        }
+    }
+    let q: Vec<Point3> = distinct.iter().map(|&i| points[i as usize]).collect();
+    let k = params.k.min(m - 1);
+    let tree = KdTree::new(&q).map_err(|_| CurveError::TooFewPoints { distinct: m })?;
+    let nb = compute(&tree, Neighbourhood::Knn { k }, &NoProgress).map_err(|_| CurveError::ZeroK)?;
+    let graph = CsrGraph::from_neighbourhoods(&nb);
+    drop(nb);
+    let components = connected_components(&graph);
+    if components.count > 1 {
+        let point = components.labels.iter().position(|&l| l != 0).unwrap_or(0);
+        return Err(CurveError::Disconnected {
+            pieces: components.count,
+            other: distinct[0] as usize,
+            point: distinct[point] as usize,
+            k,
+        });
+    }
+    let (ends_local, ends_found) = match params.ends {
+        Some(e) => ([local_of(e[0]), local_of(e[1])], false),
+        None => {
+            let a = farthest(&graph, &q, 0);
+            let b = farthest(&graph, &q, a);
+            let mut e = [a, b];
+            e.sort_unstable();
+            (e, true)
+        }
+    };
+    let end_one_sidedness = ends_local.map(|e| one_sidedness(&q, &graph, e));
+    if ends_found && end_one_sidedness.iter().any(|&s| s < END_ONE_SIDEDNESS) {
+        return Err(CurveError::LooksClosed {
+            ends: ends_local.map(|e| distinct[e as usize]),
+            one_sidedness: end_one_sidedness,
+        });
+    }
+    let stencils = Stencils::from_graph(&graph);
+    let map = convex_combination_map(&q, &stencils, &ends_local, &[[0.0, 0.0], [1.0, 0.0]], &params.map)?;
+    let mut t_local: Vec<f64> = map.uv.iter().map(|uv| uv[0]).collect();
+    let mut order_local: Vec<u32> = (0..m as u32).collect();
+    order_local.par_sort_unstable_by(|&a, &b| t_local[a as usize].total_cmp(&t_local[b as usize]).then(a.cmp(&b)));
+    let harmonic_order = order_local.clone();
+    for _ in 0..params.refine_passes {
+        let (order, s) = refine(&q, &order_local, params.refine_window.max(1));
+        let total = s.last().copied().unwrap_or(0.0) - s.first().copied().unwrap_or(0.0);
+        for (&i, &si) in order.iter().zip(&s) {
+            t_local[i as usize] = if total > 0.0 { (si - s[0]) / total } else { 0.0 };
+        }
+        order_local = order;
+    }
+    let refined_moves = order_local.iter().zip(&harmonic_order).filter(|(a, b)| a != b).count();
+    // Expand to all input points: duplicates follow their representative.
+    let mut members: Vec<Vec<u32>> = vec![Vec::new(); m];
+    for i in 0..n as u32 {
+        members[local_of(i) as usize].push(i);
+    }
+    let order: Vec<u32> = order_local.iter().flat_map(|&r| members[r as usize].iter().copied()).collect();
+    let t: Vec<f64> = (0..n as u32).map(|i| t_local[local_of(i) as usize]).collect();
+    let mut edges: Vec<f64> = order
+        .windows(2)
+        .map(|w| (points[w[0] as usize] - points[w[1] as usize]).length())
+        .filter(|&d| d > 0.0)
+        .collect();
+    let longest = edges.iter().copied().fold(0.0f64, f64::max);
+    let longest_edge_ratio = if edges.is_empty() {
+        1.0
+    } else {
+        let mid = edges.len() / 2;
+        let median = *edges.select_nth_unstable_by(mid, f64::total_cmp).1;
+        longest / median
+    };
+    Ok(CurveOrder {
+        order,
+        t,
+        ends: params.ends.unwrap_or(ends_local.map(|e| distinct[e as usize])),
+        ends_found,
+        end_one_sidedness,
+        duplicates: n - m,
+        graph_edges: graph.edge_count(),
+        solve: map.solve,
+        refined_moves,
+        longest_edge_ratio,
+    })
+}
