@@ -34,6 +34,8 @@ enum Command {
     Graph(cmd::graph::GraphArgs),
     /// Maps a disc mesh (one boundary loop) onto a circle or square by a convex combination map; writes texture coordinates.
     Param(cmd::param::ParamArgs),
+    /// Orders points sampled from one open curve along it (1D convex combination map) and writes the polyline.
+    Curve(cmd::curve::CurveArgs),
 }
 
 fn main() -> ExitCode {
@@ -75,6 +77,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Check(a) => cmd::check::run(a),
         Command::Graph(a) => cmd::graph::run(a),
         Command::Param(a) => cmd::param::run(a),
+        Command::Curve(a) => cmd::curve::run(a),
     }
 }
 

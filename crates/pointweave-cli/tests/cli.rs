@@ -328,3 +328,50 @@ fn param_maps_a_disc_mesh_without_flips_and_refuses_other_topologies() {
     assert_eq!(run(&["param", input, "-o", out, "--weights", "harmonic"]).status.code(), Some(2));
     assert_dir_holds_only(dir.path(), &["disc.off", "tutte.obj", "mean-value.ply", "shape-preserving.ply"]);
 }
+
+#[test]
+fn curve_orders_a_shuffled_noisy_spiral_and_refuses_closed_curves() {
+    let dir = tempfile::tempdir().unwrap();
+    let sample = pointweave_testkit::curves::fermat_spiral(2500, 6.0 * std::f64::consts::PI, 0.25, 3);
+    let mut perm: Vec<u32> = (0..2500).collect();
+    pointweave_testkit::Rng::new(4).shuffle(&mut perm);
+    let shuffled: Vec<pointweave::Point3> = perm.iter().map(|&i| sample.points[i as usize]).collect();
+    let input = dir.path().join("spiral.xyz");
+    let data = pointweave::io::Dataset::from_cloud(pointweave::PointCloud::from_positions(shuffled));
+    pointweave::io::write(&input, &data, &pointweave::io::WriteOptions::default()).unwrap();
+    let input = input.to_str().unwrap();
+    let out = dir.path().join("spiral.obj");
+    let o = run(&["curve", input, "-o", out.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["points"], 2500);
+    assert_eq!(r["suspect_jump"], false);
+    let back = pointweave::io::read(&out).unwrap();
+    assert_eq!(back.cloud.positions.len(), 2500, "the input points, in input order");
+    assert_eq!(back.polylines.len(), 1);
+    let truth: Vec<u32> = back.polylines[0].indices.iter().map(|&i| perm[i as usize]).collect();
+    assert_eq!(pointweave_testkit::curves::kendall_tau_to_identity(&truth), 1.0);
+    // Given ends: the polyline runs from the first to the second.
+    let ends = format!("{},{}", back.polylines[0].indices[2499], back.polylines[0].indices[0]);
+    let o = run(&["curve", input, "-o", out.to_str().unwrap(), "--ends", &ends, "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let back2 = pointweave::io::read(&out).unwrap();
+    let reversed: Vec<u32> = back.polylines[0].indices.iter().rev().copied().collect();
+    assert_eq!(back2.polylines[0].indices, reversed);
+    // A closed curve and bad --ends: one-line errors, no output.
+    let circle: Vec<pointweave::Point3> = (0..400)
+        .map(|i| {
+            let a = i as f64 * std::f64::consts::TAU / 400.0;
+            pointweave::Point3::new(a.cos(), a.sin(), 0.0)
+        })
+        .collect();
+    let closed = dir.path().join("circle.xyz");
+    let data = pointweave::io::Dataset::from_cloud(pointweave::PointCloud::from_positions(circle));
+    pointweave::io::write(&closed, &data, &pointweave::io::WriteOptions::default()).unwrap();
+    let no = dir.path().join("no.obj");
+    let no = no.to_str().unwrap();
+    assert_input_error(&run(&["curve", closed.to_str().unwrap(), "-o", no]), "closed curve");
+    assert_input_error(&run(&["curve", input, "-o", no, "--ends", "1,1"]), "bad end points");
+    assert_eq!(run(&["curve", input, "-o", no, "--ends", "1"]).status.code(), Some(2));
+    assert_dir_holds_only(dir.path(), &["spiral.xyz", "spiral.obj", "circle.xyz"]);
+}

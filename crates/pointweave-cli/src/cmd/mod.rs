@@ -2,6 +2,7 @@
 
 pub mod check;
 pub mod convert;
+pub mod curve;
 pub mod graph;
 pub mod info;
 pub mod normals;
