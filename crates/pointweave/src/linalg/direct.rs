@@ -132,13 +132,13 @@ fn solve_refined(a: &CsrMatrix, rhs: &[&[f64]], solve: impl Fn(&mut [f64], usize
     for (c, b) in rhs.iter().enumerate() {
         let (mut r, mut error) = backward(&columns[c], b);
         for _ in 0..REFINEMENT_STEPS {
-            if !(error > REFINED_ENOUGH) {
+            if error.is_nan() || error <= REFINED_ENOUGH {
                 break;
             }
             solve(&mut r, 1);
             let candidate: Vec<f64> = columns[c].iter().zip(&r).map(|(xi, di)| xi + di).collect();
             let (next_r, next_error) = backward(&candidate, b);
-            if !(next_error < error) {
+            if next_error.is_nan() || next_error >= error {
                 break;
             }
             (columns[c], r, error) = (candidate, next_r, next_error);

@@ -423,7 +423,7 @@ pub fn solve_sparse(
     (report.relative_residual, report.backward_error) = residuals(a, &x, rhs);
     report.solve_seconds = start.elapsed().as_secs_f64() - report.factor_seconds;
     let direct = matches!(report.method, SolverChoice::Cholesky | SolverChoice::Lu);
-    if direct && !(report.backward_error <= params.direct_backward_limit) {
+    if direct && (report.backward_error.is_nan() || report.backward_error > params.direct_backward_limit) {
         return Err(SolveError::Inaccurate { method: report.method.name(), backward_error: report.backward_error });
     }
     Ok(SparseSolution { x, report })

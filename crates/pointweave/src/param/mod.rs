@@ -175,7 +175,12 @@ pub fn convex_combination_map(
     }
     // A free point whose weights do not sum to a positive value (possible with cotangent
     // weights) has no convex combination: the same error as the row normalization gives.
-    if let Some(point) = (0..n).find(|&i| free[i] && !stencils.of(i).is_empty() && !(l.matrix.get(i, i) > 0.0)) {
+    if let Some(point) = (0..n).find(|&i| {
+        free[i] && !stencils.of(i).is_empty() && {
+            let d = l.matrix.get(i, i);
+            d.is_nan() || d <= 0.0
+        }
+    }) {
         return Err(LaplacianError::NonPositiveSum { point, sum: l.matrix.get(point, point) }.into());
     }
     check_boundary_connected(stencils, &free)?;
