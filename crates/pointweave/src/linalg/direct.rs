@@ -121,12 +121,10 @@ fn solve_refined(a: &CsrMatrix, rhs: &[&[f64]], solve: impl Fn(&mut [f64], usize
     let mut x: Vec<f64> = rhs.iter().flat_map(|b| b.iter().copied()).collect();
     solve(&mut x, k);
     let mut columns: Vec<Vec<f64>> = x.chunks(n).map(<[f64]>::to_vec).collect();
-    let max_abs = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    let a_norm = (0..n).map(|i| a.row(i).1.iter().map(|v| v.abs()).sum::<f64>()).fold(0.0f64, f64::max);
+    let a_norm = a.norm_inf();
     let backward = |x: &[f64], b: &[f64]| -> (Vec<f64>, f64) {
         let r = super::krylov::residual(a, x, b);
-        let scale = a_norm * max_abs(x) + max_abs(b);
-        let e = if scale == 0.0 { 0.0 } else { max_abs(&r) / scale };
+        let e = super::sparse::backward_error(a_norm, x, b, &r);
         (r, e)
     };
     for (c, b) in rhs.iter().enumerate() {

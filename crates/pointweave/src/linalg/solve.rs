@@ -230,6 +230,21 @@ fn jacobi_ratio(a: &CsrMatrix) -> Option<f64> {
     Some(worst)
 }
 
+/// `direct` when `bytes` fit in `budget`, else `fallback`, with the reason.
+fn by_budget(
+    what: &str,
+    bytes: usize,
+    budget: usize,
+    direct: SolverChoice,
+    fallback: SolverChoice,
+) -> (SolverChoice, String) {
+    if bytes <= budget {
+        (direct, format!("{what} {} MB fit", bytes >> 20))
+    } else {
+        (fallback, format!("{what} {} MB exceed the {} MB budget", bytes >> 20, budget >> 20))
+    }
+}
+
 /// The pattern of `A + Aᵀ` (values 1) for a fill estimate.
 fn symmetrized_pattern(a: &CsrMatrix) -> CsrMatrix {
     let n = a.rows();
@@ -245,15 +260,13 @@ fn symmetrized_pattern(a: &CsrMatrix) -> CsrMatrix {
 
 /// The largest relative residual and the largest backward error over the solutions.
 fn residuals(a: &CsrMatrix, x: &[Vec<f64>], rhs: &[&[f64]]) -> (f64, f64) {
-    let max_abs = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    let a_norm = (0..a.rows()).map(|i| a.row(i).1.iter().map(|v| v.abs()).sum::<f64>()).fold(0.0f64, f64::max);
+    let a_norm = a.norm_inf();
     x.iter().zip(rhs).fold((0.0, 0.0), |(rel, back), (x, b)| {
         let r = residual(a, x, b);
         let bn = norm(b);
         let rn = norm(&r);
         let relative = if bn == 0.0 { rn } else { rn / bn };
-        let scale = a_norm * max_abs(x) + max_abs(b);
-        let backward = if scale == 0.0 { 0.0 } else { max_abs(&r) / scale };
+        let backward = super::sparse::backward_error(a_norm, x, b, &r);
         // NaN must not be folded away.
         let worst = |m: f64, v: f64| if v.is_nan() || m.is_nan() { f64::NAN } else { m.max(v) };
         (worst(rel, relative), worst(back, backward))
@@ -323,17 +336,15 @@ pub fn solve_sparse(
                     CholeskySymbolic::analyse(a).map_err(|source| SolveError::Direct { method: "cholesky", source })?;
                 let bytes = s.factor_nonzeros().saturating_mul(FACTOR_ENTRY_BYTES);
                 report.factor_nonzeros = Some(s.factor_nonzeros());
-                if bytes <= budget {
-                    choice = SolverChoice::Cholesky;
-                    report.reason = format!("symmetric, positive diagonal; factor {} MB fits", bytes >> 20);
+                (choice, report.reason) = by_budget(
+                    "symmetric, positive diagonal; factor",
+                    bytes,
+                    budget,
+                    SolverChoice::Cholesky,
+                    SolverChoice::ConjugateGradient,
+                );
+                if choice == SolverChoice::Cholesky {
                     symbolic = Some(s);
-                } else {
-                    choice = SolverChoice::ConjugateGradient;
-                    report.reason = format!(
-                        "symmetric, positive diagonal; factor {} MB exceeds the {} MB budget",
-                        bytes >> 20,
-                        budget >> 20
-                    );
                 }
             }
             _ => {
@@ -346,18 +357,12 @@ pub fn solve_sparse(
                     .map(|s| s.factor_nonzeros().saturating_mul(3))
                     .map_err(|source| SolveError::Direct { method: "lu", source })?;
                 let bytes = estimate.saturating_mul(FACTOR_ENTRY_BYTES);
-                let what = if asymmetric.is_some() { "nonsymmetric" } else { "symmetric without a positive diagonal" };
-                if bytes <= budget {
-                    choice = SolverChoice::Lu;
-                    report.reason = format!("{what}; estimated LU factors {} MB fit", bytes >> 20);
+                let what = if asymmetric.is_some() {
+                    "nonsymmetric; estimated LU factors"
                 } else {
-                    choice = SolverChoice::Bicgstab;
-                    report.reason = format!(
-                        "{what}; estimated LU factors {} MB exceed the {} MB budget",
-                        bytes >> 20,
-                        budget >> 20
-                    );
-                }
+                    "symmetric without a positive diagonal; estimated LU factors"
+                };
+                (choice, report.reason) = by_budget(what, bytes, budget, SolverChoice::Lu, SolverChoice::Bicgstab);
             }
         },
         forced => {

@@ -93,6 +93,11 @@ impl CsrMatrix {
             .collect()
     }
 
+    /// The maximum absolute row sum `‖A‖∞`.
+    pub fn norm_inf(&self) -> f64 {
+        (0..self.rows()).map(|i| self.row(i).1.iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max)
+    }
+
     /// The sum of each row's values.
     pub fn row_sums(&self) -> Vec<f64> {
         (0..self.rows()).map(|i| self.row(i).1.iter().sum()).collect()
@@ -132,6 +137,18 @@ impl CsrMatrix {
             }
         }
         Ok(())
+    }
+}
+
+/// The normwise backward error `‖r‖∞ / (‖A‖∞ ‖x‖∞ + ‖b‖∞)` of `x` with residual `r = b − A x`
+/// (0 when `A`, `x` and `b` vanish).
+pub(crate) fn backward_error(a_norm: f64, x: &[f64], b: &[f64], r: &[f64]) -> f64 {
+    let max_abs = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let scale = a_norm * max_abs(x) + max_abs(b);
+    if scale == 0.0 {
+        0.0
+    } else {
+        max_abs(r) / scale
     }
 }
 
