@@ -4,7 +4,8 @@
 //!
 //! Pipeline of [`reconstruct_curve`]:
 //! 1. **Duplicates**: exactly coincident points are found by sorting and share one parameter
-//!    (they are adjacent in the output order); the rest works on distinct points.
+//!    (they are adjacent in the output order); the rest works on distinct points, renumbered in
+//!    Morton order for memory locality.
 //! 2. **Neighbours**: the `k` nearest neighbours (default 6, the thesis's 4–8), symmetrized into
 //!    the undirected kNN graph. A graph in several pieces is an error naming their number (the
 //!    sample has gaps wider than the neighbourhoods reach, or holds several curves).
@@ -41,6 +42,7 @@
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
+use std::time::Instant;
 
 use rayon::prelude::*;
 
@@ -50,7 +52,7 @@ use crate::laplacian::{Stencils, WeightKind};
 use crate::linalg::{symmetric_eigen3, SolverReport};
 use crate::neighbourhood::{compute, Neighbourhood};
 use crate::progress::NoProgress;
-use crate::spatial::KdTree;
+use crate::spatial::{morton, KdTree};
 use crate::types::Point3;
 
 /// Smallest one-sidedness of an end point found automatically (step 3 of the module docs).
@@ -167,6 +169,8 @@ pub struct CurveOrder {
     pub refined_moves: usize,
     /// Longest edge of the polyline over its median edge.
     pub longest_edge_ratio: f64,
+    /// Wall time per stage in seconds: duplicates, neighbours, graph, ends, map, refine.
+    pub stage_seconds: Vec<(&'static str, f64)>,
 }
 
 impl CurveOrder {
@@ -179,12 +183,12 @@ impl CurveOrder {
 /// Representative (smallest index of its exact-coordinate class) of every point.
 fn representatives(points: &[Point3]) -> Vec<u32> {
     let key = |p: &Point3| [p.x, p.y, p.z].map(|c| if c == 0.0 { 0 } else { c.to_bits() });
-    let mut idx: Vec<u32> = (0..points.len() as u32).collect();
-    idx.par_sort_unstable_by(|&a, &b| key(&points[a as usize]).cmp(&key(&points[b as usize])).then(a.cmp(&b)));
+    let mut keyed: Vec<([u64; 3], u32)> = points.par_iter().enumerate().map(|(i, p)| (key(p), i as u32)).collect();
+    keyed.par_sort_unstable();
     let mut rep: Vec<u32> = (0..points.len() as u32).collect();
-    for w in idx.windows(2) {
-        if key(&points[w[0] as usize]) == key(&points[w[1] as usize]) {
-            rep[w[1] as usize] = rep[w[0] as usize];
+    for w in keyed.windows(2) {
+        if w[0].0 == w[1].0 {
+            rep[w[1].1 as usize] = rep[w[0].1 as usize];
         }
     }
     rep
@@ -308,8 +312,18 @@ pub fn reconstruct_curve(points: &[Point3], params: &CurveParams) -> Result<Curv
             return Err(CurveError::BadEnds { ends, points: n });
         }
     }
+    let mut clock = Instant::now();
+    let mut stage_seconds = Vec::new();
+    let mut lap = |name: &'static str| {
+        stage_seconds.push((name, clock.elapsed().as_secs_f64()));
+        clock = Instant::now();
+    };
     let rep = representatives(points);
-    let distinct: Vec<u32> = (0..n as u32).filter(|&i| rep[i as usize] == i).collect();
+    let mut distinct: Vec<u32> = (0..n as u32).filter(|&i| rep[i as usize] == i).collect();
+    // Work in Morton order: neighbours are then close in memory for every later stage (the input
+    // is often in scan or random order). The order depends on the positions only.
+    let z_order = morton::order(&distinct.iter().map(|&i| points[i as usize]).collect::<Vec<_>>());
+    distinct = z_order.iter().map(|&r| distinct[r as usize]).collect();
     let m = distinct.len();
     if m < 2 {
         return Err(CurveError::TooFewPoints { distinct: m });
@@ -325,9 +339,11 @@ pub fn reconstruct_curve(points: &[Point3], params: &CurveParams) -> Result<Curv
         }
     }
     let q: Vec<Point3> = distinct.iter().map(|&i| points[i as usize]).collect();
+    lap("duplicates");
     let k = params.k.min(m - 1);
     let tree = KdTree::new(&q).map_err(|_| CurveError::TooFewPoints { distinct: m })?;
     let nb = compute(&tree, Neighbourhood::Knn { k }, &NoProgress).map_err(|_| CurveError::ZeroK)?;
+    lap("neighbours");
     let graph = CsrGraph::from_neighbourhoods(&nb);
     drop(nb);
     let components = connected_components(&graph);
@@ -340,6 +356,7 @@ pub fn reconstruct_curve(points: &[Point3], params: &CurveParams) -> Result<Curv
             k,
         });
     }
+    lap("graph");
     let (ends_local, ends_found) = match params.ends {
         Some(e) => ([local_of(e[0]), local_of(e[1])], false),
         None => {
@@ -357,12 +374,14 @@ pub fn reconstruct_curve(points: &[Point3], params: &CurveParams) -> Result<Curv
             one_sidedness: end_one_sidedness,
         });
     }
+    lap("ends");
     let stencils = Stencils::from_graph(&graph);
     let map = convex_combination_map(&q, &stencils, &ends_local, &[[0.0, 0.0], [1.0, 0.0]], &params.map)?;
     let mut t_local: Vec<f64> = map.uv.iter().map(|uv| uv[0]).collect();
     let mut order_local: Vec<u32> = (0..m as u32).collect();
     order_local.par_sort_unstable_by(|&a, &b| t_local[a as usize].total_cmp(&t_local[b as usize]).then(a.cmp(&b)));
     let harmonic_order = order_local.clone();
+    lap("map");
     for _ in 0..params.refine_passes {
         let (order, s) = refine(&q, &order_local, params.refine_window.max(1));
         let total = s.last().copied().unwrap_or(0.0) - s.first().copied().unwrap_or(0.0);
@@ -371,6 +390,7 @@ pub fn reconstruct_curve(points: &[Point3], params: &CurveParams) -> Result<Curv
         }
         order_local = order;
     }
+    lap("refine");
     let refined_moves = order_local.iter().zip(&harmonic_order).filter(|(a, b)| a != b).count();
     // Expand to all input points: duplicates follow their representative.
     let mut members: Vec<Vec<u32>> = vec![Vec::new(); m];
@@ -403,5 +423,6 @@ pub fn reconstruct_curve(points: &[Point3], params: &CurveParams) -> Result<Curv
         solve: map.solve,
         refined_moves,
         longest_edge_ratio,
+        stage_seconds,
     })
 }
