@@ -25,12 +25,26 @@ use std::sync::Arc;
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky};
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymmetricOrdering};
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::perm::PermRef;
 use faer::{Conj, MatMut, Par, Side};
 
 use super::CsrMatrix;
+
+/// The fill-reducing ordering of a Cholesky factor.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FillOrdering {
+    /// Approximate minimum degree (the default): good for any pattern, but its cost grows
+    /// with the disorder of the numbering (seconds at a million unknowns).
+    #[default]
+    Amd,
+    /// The matrix's own numbering, for callers who numbered the unknowns well themselves (a
+    /// curve numbered along itself is banded: no fill beyond the band, and no ordering cost).
+    Natural,
+}
 
 /// Iterative refinement steps after a direct solve at most.
 pub const REFINEMENT_STEPS: usize = 3;
@@ -162,13 +176,27 @@ impl CholeskySymbolic {
     /// # Errors
     /// [`DirectError`] for a matrix that is not square, too large, non-finite or does not fit.
     pub fn analyse(a: &CsrMatrix) -> Result<Self, DirectError> {
+        Self::analyse_with(a, FillOrdering::Amd)
+    }
+
+    /// [`CholeskySymbolic::analyse`] with the given fill-reducing ordering.
+    ///
+    /// # Errors
+    /// As [`CholeskySymbolic::analyse`].
+    pub fn analyse_with(a: &CsrMatrix, ordering: FillOrdering) -> Result<Self, DirectError> {
         let col_ptr = column_pointers(a)?;
-        let symbolic = factorize_symbolic_cholesky(
-            pattern(a.rows(), &col_ptr, a),
-            Side::Lower,
-            Default::default(),
-            Default::default(),
-        )?;
+        // The natural order goes in as an explicit identity permutation: faer's `Identity`
+        // skips the symmetrization that reading one side of a fully stored matrix needs.
+        let identity: Vec<u32> = match ordering {
+            FillOrdering::Amd => Vec::new(),
+            FillOrdering::Natural => (0..a.rows() as u32).collect(),
+        };
+        let ordering = match ordering {
+            FillOrdering::Amd => SymmetricOrdering::Amd,
+            FillOrdering::Natural => SymmetricOrdering::Custom(PermRef::new_checked(&identity, &identity, a.rows())),
+        };
+        let symbolic =
+            factorize_symbolic_cholesky(pattern(a.rows(), &col_ptr, a), Side::Lower, ordering, Default::default())?;
         Ok(CholeskySymbolic { symbolic: Arc::new(symbolic), col_ptr, row_idx: a.indices.clone() })
     }
 
@@ -351,6 +379,18 @@ mod tests {
         assert!(relative_residual(&a2, &x2[1], &x[0]) < 1e-13);
         // Another pattern is refused.
         assert_eq!(symbolic.factor(&grid(29, 0.0)).unwrap_err(), DirectError::PatternMismatch);
+    }
+
+    #[test]
+    fn natural_ordering_gives_the_same_solution() {
+        let a = grid(20, 0.0);
+        let b: Vec<f64> = (0..400).map(|i| (i as f64 * 0.1).sin()).collect();
+        let amd = CholeskySymbolic::analyse(&a).unwrap().factor(&a).unwrap().solve(&a, &[&b]);
+        let natural = CholeskySymbolic::analyse_with(&a, FillOrdering::Natural).unwrap();
+        let x = natural.factor(&a).unwrap().solve(&a, &[&b]);
+        assert!(relative_residual(&a, &x[0], &b) < 1e-13);
+        let diff = x[0].iter().zip(&amd[0]).fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+        assert!(diff < 1e-12, "{diff:e}");
     }
 
     #[test]

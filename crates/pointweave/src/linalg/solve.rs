@@ -29,7 +29,7 @@
 
 use std::time::Instant;
 
-use super::direct::{CholeskySymbolic, DirectError, LuFactor};
+use super::direct::{CholeskySymbolic, DirectError, FillOrdering, LuFactor};
 use super::krylov::{bicgstab, conjugate_gradient, norm, residual, IterativeParams};
 use super::CsrMatrix;
 
@@ -79,6 +79,8 @@ pub struct SolverParams {
     /// Largest accepted backward error ([`SolverReport::backward_error`]) of a direct solve
     /// after refinement. Default `1e-10`, a million times the round-off of a stable solve.
     pub direct_backward_limit: f64,
+    /// Fill-reducing ordering of a Cholesky factor (default AMD).
+    pub ordering: FillOrdering,
     /// Memory budget of a direct factor in bytes; `None` (the default) is half the available
     /// memory (4 GiB where the system does not say).
     pub memory_budget: Option<usize>,
@@ -90,6 +92,7 @@ impl Default for SolverParams {
             choice: SolverChoice::Auto,
             iterative: IterativeParams::default(),
             direct_backward_limit: 1e-10,
+            ordering: FillOrdering::Amd,
             memory_budget: None,
         }
     }
@@ -332,8 +335,8 @@ pub fn solve_sparse(
                     format!("symmetric and strongly diagonally dominant (off-diagonal/diagonal ≤ {rho:.3})");
             }
             (None, Some(_)) => {
-                let s =
-                    CholeskySymbolic::analyse(a).map_err(|source| SolveError::Direct { method: "cholesky", source })?;
+                let s = CholeskySymbolic::analyse_with(a, params.ordering)
+                    .map_err(|source| SolveError::Direct { method: "cholesky", source })?;
                 let bytes = s.factor_nonzeros().saturating_mul(FACTOR_ENTRY_BYTES);
                 report.factor_nonzeros = Some(s.factor_nonzeros());
                 (choice, report.reason) = by_budget(
@@ -353,7 +356,7 @@ pub fn solve_sparse(
                 } else {
                     symmetrized_pattern(a)
                 };
-                let estimate = CholeskySymbolic::analyse(&p)
+                let estimate = CholeskySymbolic::analyse_with(&p, params.ordering)
                     .map(|s| s.factor_nonzeros().saturating_mul(3))
                     .map_err(|source| SolveError::Direct { method: "lu", source })?;
                 let bytes = estimate.saturating_mul(FACTOR_ENTRY_BYTES);
@@ -379,7 +382,9 @@ pub fn solve_sparse(
             SolverChoice::Cholesky => {
                 let s = match symbolic.take() {
                     Some(s) => s,
-                    None => CholeskySymbolic::analyse(a).map_err(|e| direct_failure(choice, e))?,
+                    None => {
+                        CholeskySymbolic::analyse_with(a, params.ordering).map_err(|e| direct_failure(choice, e))?
+                    }
                 };
                 report.factor_nonzeros = Some(s.factor_nonzeros());
                 match s.factor(a) {

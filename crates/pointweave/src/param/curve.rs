@@ -19,7 +19,9 @@
 //! 4. **The map**: `t = 0` and `t = 1` at the ends, every other point the reciprocal-distance
 //!    weighted average of its graph neighbours (`param::convex_combination_map` in one
 //!    coordinate). The weights are symmetric on the symmetric graph, so the system gets a sparse
-//!    Cholesky factor, nearly banded for a curve.
+//!    Cholesky factor; the points are numbered by graph distance from the first end, which makes
+//!    the matrix banded, so the factor needs no fill-reducing ordering (unless the caller's
+//!    solver parameters ask for one other than the default).
 //! 5. **Refinement** (ours, [`CurveParams::refine_passes`], default 2): the harmonic parameter
 //!    orders the points globally, but inside a noisy band it fluctuates by about one spacing, so
 //!    neighbours along the curve can swap. Each pass smooths the ordered points by a moving
@@ -49,7 +51,7 @@ use rayon::prelude::*;
 use super::{convex_combination_map, ConvexMapParams, ParamError};
 use crate::graph::{connected_components, CsrGraph};
 use crate::laplacian::{Stencils, WeightKind};
-use crate::linalg::{symmetric_eigen3, SolverReport};
+use crate::linalg::{symmetric_eigen3, FillOrdering, SolverReport};
 use crate::neighbourhood::{compute, Neighbourhood};
 use crate::progress::NoProgress;
 use crate::spatial::{morton, KdTree};
@@ -210,8 +212,8 @@ impl Ord for Item {
 }
 
 /// The vertex farthest from `source` along the graph (Euclidean edge lengths; ties: smallest
-/// index).
-fn farthest(graph: &CsrGraph, points: &[Point3], source: u32) -> u32 {
+/// index), and the distances.
+fn farthest(graph: &CsrGraph, points: &[Point3], source: u32) -> (u32, Vec<f64>) {
     let mut dist = vec![f64::INFINITY; graph.len()];
     let mut heap = BinaryHeap::new();
     dist[source as usize] = 0.0;
@@ -228,7 +230,10 @@ fn farthest(graph: &CsrGraph, points: &[Point3], source: u32) -> u32 {
             }
         }
     }
-    (0..graph.len() as u32).max_by(|&a, &b| dist[a as usize].total_cmp(&dist[b as usize]).then(b.cmp(&a))).unwrap_or(0)
+    let far = (0..graph.len() as u32)
+        .max_by(|&a, &b| dist[a as usize].total_cmp(&dist[b as usize]).then(b.cmp(&a)))
+        .unwrap_or(0);
+    (far, dist)
 }
 
 fn one_sidedness(points: &[Point3], graph: &CsrGraph, i: u32) -> f64 {
@@ -360,8 +365,8 @@ pub fn reconstruct_curve(points: &[Point3], params: &CurveParams) -> Result<Curv
     let (ends_local, ends_found) = match params.ends {
         Some(e) => ([local_of(e[0]), local_of(e[1])], false),
         None => {
-            let a = farthest(&graph, &q, 0);
-            let b = farthest(&graph, &q, a);
+            let (a, _) = farthest(&graph, &q, 0);
+            let (b, _) = farthest(&graph, &q, a);
             let mut e = [a, b];
             e.sort_unstable();
             (e, true)
@@ -375,9 +380,31 @@ pub fn reconstruct_curve(points: &[Point3], params: &CurveParams) -> Result<Curv
         });
     }
     lap("ends");
-    let stencils = Stencils::from_graph(&graph);
-    let map = convex_combination_map(&q, &stencils, &ends_local, &[[0.0, 0.0], [1.0, 0.0]], &params.map)?;
-    let mut t_local: Vec<f64> = map.uv.iter().map(|uv| uv[0]).collect();
+    // Number the points along the curve (by graph distance from the first end): the system is
+    // then banded, and its Cholesky factor needs no fill-reducing ordering (AMD on a scrambled
+    // million-point curve costs seconds, the banded factor a fraction of one).
+    let (_, from_start) = farthest(&graph, &q, ends_local[0]);
+    let mut along: Vec<u32> = (0..m as u32).collect();
+    along.par_sort_unstable_by(|&a, &b| from_start[a as usize].total_cmp(&from_start[b as usize]).then(a.cmp(&b)));
+    let rank = morton::inverse(&along);
+    let q_along: Vec<Point3> = along.iter().map(|&i| q[i as usize]).collect();
+    let mut stencils = Stencils {
+        offsets: vec![0],
+        indices: Vec::with_capacity(graph.targets.len()),
+        closed: vec![false; m],
+        ordered: false,
+    };
+    for &i in &along {
+        stencils.indices.extend(graph.neighbours(i as usize).iter().map(|&j| rank[j as usize]));
+        stencils.offsets.push(stencils.indices.len());
+    }
+    let mut map_params = params.map;
+    if map_params.solver.ordering == FillOrdering::Amd {
+        map_params.solver.ordering = FillOrdering::Natural;
+    }
+    let ends_along = ends_local.map(|e| rank[e as usize]);
+    let map = convex_combination_map(&q_along, &stencils, &ends_along, &[[0.0, 0.0], [1.0, 0.0]], &map_params)?;
+    let mut t_local: Vec<f64> = (0..m).map(|i| map.uv[rank[i] as usize][0]).collect();
     let mut order_local: Vec<u32> = (0..m as u32).collect();
     order_local.par_sort_unstable_by(|&a, &b| t_local[a as usize].total_cmp(&t_local[b as usize]).then(a.cmp(&b)));
     let harmonic_order = order_local.clone();
