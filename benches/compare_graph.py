@@ -55,7 +55,7 @@ import time
 
 import numpy as np
 
-from peerbench import parse_gnu_time, busy_cpu_s, wait_idle, fmt, get, med, sh, machine_info, run_timed, last_json  # noqa: E402
+from peerbench import parse_gnu_time, busy_cpu_s, wait_idle, fmt, get, med, sh, machine_info, run_timed, last_json, commit_info, write_results  # noqa: E402
 
 PEERS = "/work/shared/peers"
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -509,12 +509,6 @@ def markdown(meta, s, rounds, ex):
 
 
 # --------------------------------------------------------------------------- machine
-
-
-def commit_info(repo):
-    c = sh("git -C %s rev-parse --short HEAD" % repo)
-    dirty = sh("git -C %s status --porcelain --untracked-files=no" % repo)
-    return c + (" (+ uncommitted changes in the tree)" if dirty else "")
 
 
 # --------------------------------------------------------------------------- main

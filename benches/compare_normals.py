@@ -47,7 +47,7 @@ import time
 
 import numpy as np
 
-from peerbench import parse_gnu_time, fmt, get, med, sh, machine_info, run_timed, last_json  # noqa: E402
+from peerbench import parse_gnu_time, fmt, get, med, sh, machine_info, run_timed, last_json, write_results  # noqa: E402
 
 PEERS = "/work/shared/peers"
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -464,13 +464,7 @@ def main():
         rounds.append(run_round(r, a, work, gt_v, gt_n, ops))
     meta["load"] += ", after: %s" % " ".join("%.1f" % x for x in os.getloadavg())
     s = summarize(rounds)
-    md = markdown(meta, s, rounds)
-    with open(a.out, "w") as fh:
-        json.dump({"meta": meta, "summary": s, "rounds": rounds}, fh, indent=1)
-    if a.markdown:
-        with open(a.markdown, "w") as fh:
-            fh.write(md)
-    print(md)
+    write_results(a.out, {"meta": meta, "summary": s, "rounds": rounds}, markdown(meta, s, rounds), a.markdown)
     if not a.work:
         shutil.rmtree(work, ignore_errors=True)
 

@@ -77,7 +77,7 @@ import time
 
 import numpy as np
 
-from peerbench import parse_gnu_time, busy_cpu_s, wait_idle, fmt, get, med, sh, machine_info, run_timed, last_json  # noqa: E402
+from peerbench import parse_gnu_time, busy_cpu_s, wait_idle, fmt, get, med, sh, machine_info, run_timed, last_json, commit_info, write_results  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(HERE)
@@ -640,12 +640,6 @@ def markdown(meta, agreement, big):
 # --------------------------------------------------------------------------- machine
 
 
-def commit_info(repo):
-    c = sh("git -C %s rev-parse --short HEAD" % repo)
-    dirty = sh("git -C %s status --porcelain --untracked-files=no" % repo)
-    return c + (" (+ uncommitted changes in the tree)" if dirty else "")
-
-
 # --------------------------------------------------------------------------- main
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -732,13 +726,7 @@ def main():
             json.dump({"meta": meta, "agreement": agreement, "big": big}, fh, indent=1)
     meta["load"] += ", after: %s" % " ".join("%.1f" % x for x in os.getloadavg())
     meta["total_s"] = time.time() - t0
-    md = markdown(meta, agreement, big)
-    with open(a.out, "w") as fh:
-        json.dump({"meta": meta, "agreement": agreement, "big": big}, fh, indent=1)
-    if a.markdown:
-        with open(a.markdown, "w") as fh:
-            fh.write(md)
-    print(md)
+    write_results(a.out, {"meta": meta, "agreement": agreement, "big": big}, markdown(meta, agreement, big), a.markdown)
     if not a.work:
         shutil.rmtree(work, ignore_errors=True)
 

@@ -137,3 +137,21 @@ def last_json(text):
             except ValueError:
                 continue
     return None
+
+
+def commit_info(repo):
+    """The short commit of the checkout at `repo`, marked when the tree has uncommitted changes."""
+    c = sh("git -C %s rev-parse --short HEAD" % repo)
+    dirty = sh("git -C %s status --porcelain --untracked-files=no" % repo)
+    return c + (" (+ uncommitted changes in the tree)" if dirty else "")
+
+
+def write_results(json_path, results, md, md_path=None):
+    """Writes the JSON results and (optionally) the markdown table, then prints the table."""
+    with open(json_path, "w") as fh:
+        json.dump(results, fh, indent=1)
+    if md_path:
+        with open(md_path, "w") as fh:
+            fh.write(md)
+    print(md)
+
