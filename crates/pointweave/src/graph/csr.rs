@@ -64,6 +64,64 @@ impl CsrGraph {
         Self::from_pairs(n, pairs)
     }
 
+    /// The same graph as [`from_neighbourhoods`](Self::from_neighbourhoods), built by
+    /// scattering the reverse lists instead of sorting all pairs: faster when the points are
+    /// numbered with locality (Morton or tree order), so that neighbours are near in memory; in
+    /// random order every scattered entry is a cache miss and the sort is faster.
+    pub fn from_local_neighbourhoods(neighbourhoods: &Neighbourhoods) -> Self {
+        let n = neighbourhoods.len();
+        // Reverse lists: `i` appears in the list of every neighbour `j` of `i`, in increasing `i`.
+        let mut reverse_offsets = vec![0usize; n + 1];
+        for &j in &neighbourhoods.indices {
+            reverse_offsets[j as usize + 1] += 1;
+        }
+        for j in 0..n {
+            reverse_offsets[j + 1] += reverse_offsets[j];
+        }
+        let mut fill = reverse_offsets.clone();
+        let mut reverse = vec![0u32; neighbourhoods.indices.len()];
+        for i in 0..n {
+            for &j in neighbourhoods.of(i) {
+                reverse[fill[j as usize]] = i as u32;
+                fill[j as usize] += 1;
+            }
+        }
+        drop(fill);
+        // Row `i`: its own neighbours and its reverse list, merged, without duplicates or `i`.
+        const BLOCK: usize = 4096;
+        let blocks: Vec<(Vec<usize>, Vec<u32>)> = (0..n.div_ceil(BLOCK))
+            .into_par_iter()
+            .map(|b| {
+                let mut lengths = Vec::with_capacity(BLOCK);
+                let mut targets = Vec::new();
+                let mut row = Vec::new();
+                for i in b * BLOCK..((b + 1) * BLOCK).min(n) {
+                    row.clear();
+                    row.extend_from_slice(neighbourhoods.of(i));
+                    row.extend_from_slice(&reverse[reverse_offsets[i]..reverse_offsets[i + 1]]);
+                    row.sort_unstable();
+                    row.dedup();
+                    let start = targets.len();
+                    targets.extend(row.iter().copied().filter(|&j| j as usize != i));
+                    lengths.push(targets.len() - start);
+                }
+                (lengths, targets)
+            })
+            .collect();
+        let mut offsets = Vec::with_capacity(n + 1);
+        offsets.push(0);
+        let mut targets = Vec::with_capacity(blocks.iter().map(|b| b.1.len()).sum());
+        for (lengths, block) in blocks {
+            let mut at = targets.len();
+            offsets.extend(lengths.iter().map(|&l| {
+                at += l;
+                at
+            }));
+            targets.extend_from_slice(&block);
+        }
+        Self { offsets, targets }
+    }
+
     /// The graph of directed pairs `(row << 32) | target` (every edge in both directions, rows
     /// `< vertices`): one parallel sort and a sequential pass, all memory accesses in order. (A
     /// per-row scatter instead costs a cache miss per entry when the rows' targets are far apart,
@@ -254,6 +312,33 @@ mod tests {
         assert_eq!(g.edge_count(), 3);
         let c = connected_components(&g);
         assert_eq!(c.count, 1);
+        assert_eq!(CsrGraph::from_local_neighbourhoods(&nb), g);
+    }
+
+    /// Both constructions give the same graph on a larger random neighbourhood with self
+    /// entries and repeated neighbours (several blocks).
+    #[test]
+    fn local_construction_matches_the_sorting_one() {
+        let n = 10_000usize;
+        let mut state = 12345u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 33) as usize
+        };
+        let mut offsets = vec![0];
+        let mut indices = Vec::new();
+        for i in 0..n {
+            for _ in 0..next() % 7 {
+                let j = if next() % 10 == 0 { i } else { (i + next() % 50) % n };
+                indices.push(j as u32);
+            }
+            offsets.push(indices.len());
+        }
+        let distances = vec![1.0; indices.len()];
+        let nb = Neighbourhoods { offsets, indices, distances };
+        let g = CsrGraph::from_neighbourhoods(&nb);
+        g.validate().unwrap();
+        assert_eq!(CsrGraph::from_local_neighbourhoods(&nb), g);
     }
 
     #[test]

@@ -16,6 +16,7 @@ pub mod atomic;
 pub mod las;
 pub mod obj;
 pub mod off;
+pub mod par_text;
 pub mod pcd;
 pub mod ply;
 pub mod stl;

@@ -39,6 +39,7 @@ use std::io::Write;
 use std::path::Path;
 
 use super::atomic::{os_err, write_atomic};
+use super::par_text::write_items;
 use super::xyz::text;
 use super::{Dataset, IoError, WriteOptions};
 use crate::types::{Point3, PointCloud, Polyline, Vector3};
@@ -389,41 +390,50 @@ pub fn write(path: &Path, data: &Dataset, _options: &WriteOptions) -> Result<(),
     write_atomic(path, |w| {
         let e = os_err(path);
         writeln!(w, "# written by pointweave: {n} vertices, {} triangles", data.triangles.len()).map_err(&e)?;
-        for (i, p) in cloud.positions.iter().enumerate() {
-            write!(w, "v {} {} {}", p.x, p.y, p.z).map_err(&e)?;
+        // Writing into a Vec<u8> cannot fail: the results of `write!` below are ignored.
+        write_items(w, n, |i, buf| {
+            let p = cloud.positions[i];
+            let _ = write!(buf, "v {} {} {}", p.x, p.y, p.z);
             if let Some(c) = &cloud.colors {
                 let c = c[i].map(|v| f64::from(v) / 255.0);
-                write!(w, " {} {} {}", c[0], c[1], c[2]).map_err(&e)?;
+                let _ = write!(buf, " {} {} {}", c[0], c[1], c[2]);
             }
-            w.write_all(b"\n").map_err(&e)?;
-        }
+            buf.push(b'\n');
+        })
+        .map_err(&e)?;
         if let Some(normals) = &cloud.normals {
-            for v in normals {
-                writeln!(w, "vn {} {} {}", v.x, v.y, v.z).map_err(&e)?;
-            }
+            write_items(w, normals.len(), |i, buf| {
+                let v = normals[i];
+                let _ = writeln!(buf, "vn {} {} {}", v.x, v.y, v.z);
+            })
+            .map_err(&e)?;
         }
         if let Some(texcoords) = &data.texcoords {
-            for t in texcoords {
-                writeln!(w, "vt {} {}", t[0], t[1]).map_err(&e)?;
-            }
+            write_items(w, texcoords.len(), |i, buf| {
+                let _ = writeln!(buf, "vt {} {}", texcoords[i][0], texcoords[i][1]);
+            })
+            .map_err(&e)?;
         }
-        let form = |i: u32| -> String {
-            let i = i + 1;
-            match (data.texcoords.is_some(), cloud.normals.is_some()) {
-                (false, false) => format!("{i}"),
-                (true, false) => format!("{i}/{i}"),
-                (false, true) => format!("{i}//{i}"),
-                (true, true) => format!("{i}/{i}/{i}"),
+        let (with_t, with_n) = (data.texcoords.is_some(), cloud.normals.is_some());
+        write_items(w, data.triangles.len(), |f, buf| {
+            buf.push(b'f');
+            for i in data.triangles[f].map(|i| i + 1) {
+                let _ = match (with_t, with_n) {
+                    (false, false) => write!(buf, " {i}"),
+                    (true, false) => write!(buf, " {i}/{i}"),
+                    (false, true) => write!(buf, " {i}//{i}"),
+                    (true, true) => write!(buf, " {i}/{i}/{i}"),
+                };
             }
-        };
-        for t in &data.triangles {
-            writeln!(w, "f {} {} {}", form(t[0]), form(t[1]), form(t[2])).map_err(&e)?;
-        }
+            buf.push(b'\n');
+        })
+        .map_err(&e)?;
         for p in &data.polylines {
             w.write_all(b"l").map_err(&e)?;
-            for i in &p.indices {
-                write!(w, " {}", i + 1).map_err(&e)?;
-            }
+            write_items(w, p.indices.len(), |k, buf| {
+                let _ = write!(buf, " {}", p.indices[k] + 1);
+            })
+            .map_err(&e)?;
             if p.closed {
                 if let Some(first) = p.indices.first() {
                     write!(w, " {}", first + 1).map_err(&e)?;

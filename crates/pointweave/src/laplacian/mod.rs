@@ -177,41 +177,41 @@ pub fn laplacian_rows(
     if kind.needs_order() && !stencils.ordered {
         return Err(LaplacianError::NeedsOrder { kind });
     }
-    let rows: Vec<Result<Vec<(u32, f64)>, LaplacianError>> = (0..n)
+    let scratch = || (Vec::<Point3>::new(), Vec::<f64>::new());
+    let matrix = CsrMatrix::try_from_row_fn(n, n, scratch, |(ring, w), i, row| {
+        let nb = stencils.of(i);
+        if nb.is_empty() || !wanted[i] {
+            return Ok(());
+        }
+        ring.clear();
+        ring.extend(nb.iter().map(|&j| points[j as usize]));
+        w.clear();
+        stencil_weights(kind, points[i], ring, stencils.closed[i], w)
+            .map_err(|source| LaplacianError::Stencil { point: i, source })?;
+        let sum: f64 = w.iter().sum();
+        let scale = match normalization {
+            Normalization::Unnormalized => 1.0,
+            Normalization::RowNormalized if sum > 0.0 && sum.is_finite() => 1.0 / sum,
+            Normalization::RowNormalized => return Err(LaplacianError::NonPositiveSum { point: i, sum }),
+        };
+        let diagonal = match normalization {
+            Normalization::Unnormalized => sum,
+            Normalization::RowNormalized => 1.0,
+        };
+        row.extend(nb.iter().zip(w.iter()).map(|(&j, &wj)| (j, -wj * scale)));
+        row.push((i as u32, diagonal));
+        Ok(())
+    })?
+    .expect("columns were checked");
+    // A stencil listing a neighbour twice gives one summed entry, as before.
+    let negative_weights = (0..n)
         .into_par_iter()
-        .with_min_len(512)
-        .map_init(
-            || (Vec::new(), Vec::new()),
-            |(ring, w): &mut (Vec<Point3>, Vec<f64>), i| {
-                let nb = stencils.of(i);
-                if nb.is_empty() || !wanted[i] {
-                    return Ok(Vec::new());
-                }
-                ring.clear();
-                ring.extend(nb.iter().map(|&j| points[j as usize]));
-                w.clear();
-                stencil_weights(kind, points[i], ring, stencils.closed[i], w)
-                    .map_err(|source| LaplacianError::Stencil { point: i, source })?;
-                let sum: f64 = w.iter().sum();
-                let scale = match normalization {
-                    Normalization::Unnormalized => 1.0,
-                    Normalization::RowNormalized if sum > 0.0 && sum.is_finite() => 1.0 / sum,
-                    Normalization::RowNormalized => return Err(LaplacianError::NonPositiveSum { point: i, sum }),
-                };
-                let diagonal = match normalization {
-                    Normalization::Unnormalized => sum,
-                    Normalization::RowNormalized => 1.0,
-                };
-                let mut row: Vec<(u32, f64)> = nb.iter().zip(w.iter()).map(|(&j, &wj)| (j, -wj * scale)).collect();
-                row.push((i as u32, diagonal));
-                Ok(row)
-            },
-        )
-        .collect();
-    let rows = rows.into_iter().collect::<Result<Vec<_>, _>>()?;
-    let negative_weights =
-        rows.iter().enumerate().map(|(i, r)| r.iter().filter(|&&(j, v)| j as usize != i && v > 0.0).count()).sum();
-    let empty_rows = rows.iter().zip(wanted).filter(|(r, &w)| w && r.is_empty()).count();
-    let matrix = CsrMatrix::from_rows(n, rows).expect("columns were checked");
+        .with_min_len(4096)
+        .map(|i| {
+            let (cols, vals) = matrix.row(i);
+            cols.iter().zip(vals).filter(|&(&j, &v)| j as usize != i && v > 0.0).count()
+        })
+        .sum();
+    let empty_rows = (0..n).filter(|&i| wanted[i] && matrix.offsets[i] == matrix.offsets[i + 1]).count();
     Ok(Laplacian { matrix, kind, normalization, negative_weights, empty_rows })
 }

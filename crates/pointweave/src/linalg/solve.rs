@@ -29,6 +29,8 @@
 
 use std::time::Instant;
 
+use rayon::prelude::*;
+
 use super::direct::{CholeskySymbolic, DirectError, FillOrdering, LuFactor};
 use super::krylov::{bicgstab, conjugate_gradient, norm, residual, IterativeParams};
 use super::CsrMatrix;
@@ -163,7 +165,8 @@ pub struct SolverReport {
     pub nonzeros: usize,
     /// Stored entries of the Cholesky factor, when Cholesky was analysed.
     pub factor_nonzeros: Option<usize>,
-    /// Iterations per right-hand side (empty for a direct solve).
+    /// Iterations per nonzero right-hand side (empty for a direct solve; an all-zero right-hand
+    /// side is not solved: its solution is 0).
     pub iterations: Vec<usize>,
     /// The largest relative residual `‖b − A x‖ / ‖b‖` over the right-hand sides.
     pub relative_residual: f64,
@@ -201,7 +204,7 @@ fn default_budget() -> usize {
 
 /// The first row that differs from its column by more than [`SYMMETRY_TOLERANCE`].
 fn asymmetric_row(a: &CsrMatrix) -> Option<usize> {
-    (0..a.rows()).find(|&i| {
+    (0..a.rows()).into_par_iter().with_min_len(4096).find_first(|&i| {
         let (cols, vals) = a.row(i);
         cols.iter().zip(vals).any(|(&j, &v)| {
             let (jc, jv) = a.row(j as usize);
@@ -306,6 +309,12 @@ pub fn solve_sparse(
         }
     }
     let start = Instant::now();
+    // An all-zero right-hand side has the solution 0 (the matrix is nonsingular, or the solve
+    // fails on the others or in the factorization): only the others are solved.
+    let active: Vec<usize> = (0..rhs.len()).filter(|&c| rhs[c].iter().any(|&v| v != 0.0)).collect();
+    let all_rhs = rhs;
+    let rhs: Vec<&[f64]> = active.iter().map(|&c| all_rhs[c]).collect();
+    let rhs = rhs.as_slice();
     let budget = params.memory_budget.unwrap_or_else(default_budget);
     let asymmetric = asymmetric_row(a);
     let ratio = if asymmetric.is_none() { jacobi_ratio(a) } else { None };
@@ -390,7 +399,7 @@ pub fn solve_sparse(
                 match s.factor(a) {
                     Ok(f) => {
                         report.factor_seconds = start.elapsed().as_secs_f64();
-                        break f.solve(a, rhs);
+                        break if rhs.is_empty() { Vec::new() } else { f.solve(a, rhs) };
                     }
                     Err(DirectError::NotPositiveDefinite { pivot }) if params.choice == SolverChoice::Auto => {
                         report.reason.push_str(&format!("; Cholesky pivot {pivot} not positive, so LU"));
@@ -402,13 +411,13 @@ pub fn solve_sparse(
             SolverChoice::Lu => {
                 let f = LuFactor::factor(a).map_err(|e| direct_failure(choice, e))?;
                 report.factor_seconds = start.elapsed().as_secs_f64();
-                break f.solve(a, rhs);
+                break if rhs.is_empty() { Vec::new() } else { f.solve(a, rhs) };
             }
             SolverChoice::ConjugateGradient | SolverChoice::Bicgstab => {
                 report.factor_seconds = start.elapsed().as_secs_f64();
                 let mut xs = Vec::with_capacity(rhs.len());
                 for (c, b) in rhs.iter().enumerate() {
-                    let guess = x0.map(|x| x[c]);
+                    let guess = x0.map(|x| x[active[c]]);
                     let s = if choice == SolverChoice::Bicgstab {
                         bicgstab(a, b, guess, &params.iterative)
                     } else {
@@ -431,6 +440,10 @@ pub fn solve_sparse(
         }
     };
     (report.relative_residual, report.backward_error) = residuals(a, &x, rhs);
+    let mut solved = x.into_iter();
+    let x: Vec<Vec<f64>> = (0..all_rhs.len())
+        .map(|c| if active.contains(&c) { solved.next().expect("one per active") } else { vec![0.0; n] })
+        .collect();
     report.solve_seconds = start.elapsed().as_secs_f64() - report.factor_seconds;
     let direct = matches!(report.method, SolverChoice::Cholesky | SolverChoice::Lu);
     if direct && (report.backward_error.is_nan() || report.backward_error > params.direct_backward_limit) {

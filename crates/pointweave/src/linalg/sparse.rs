@@ -76,6 +76,81 @@ impl CsrMatrix {
         Ok(m)
     }
 
+    /// The `rows × cols` matrix whose row `i` is what `row(i, out)` appends to `out` as
+    /// `(column, value)` pairs (entries sorted by column and duplicates summed, exactly as in
+    /// [`from_rows`](Self::from_rows)), built in parallel blocks of rows without an allocation
+    /// per row; `scratch()` makes the working state `row` may reuse within a block. The result
+    /// does not depend on the number of threads.
+    ///
+    /// # Errors
+    /// The outer error is the first (lowest-row) error `row` returns; the inner one a
+    /// [`SparseError`] for a column `≥ cols`, naming the row (a caller bug where the columns
+    /// were checked before).
+    pub fn try_from_row_fn<S, E, F>(
+        rows: usize,
+        cols: usize,
+        scratch: impl Fn() -> S + Sync,
+        row: F,
+    ) -> Result<Result<Self, SparseError>, E>
+    where
+        E: Send,
+        F: Fn(&mut S, usize, &mut Vec<(u32, f64)>) -> Result<(), E> + Sync,
+    {
+        const BLOCK: usize = 4096;
+        type Block = Result<(Vec<usize>, Vec<u32>, Vec<f64>), SparseError>;
+        let blocks: Vec<Result<Block, E>> = (0..rows.div_ceil(BLOCK))
+            .into_par_iter()
+            .map(|b| {
+                let range = b * BLOCK..((b + 1) * BLOCK).min(rows);
+                let (mut lengths, mut indices, mut values) = (Vec::with_capacity(range.len()), Vec::new(), Vec::new());
+                let mut entries = Vec::new();
+                let mut state = scratch();
+                for i in range {
+                    entries.clear();
+                    row(&mut state, i, &mut entries)?;
+                    entries.sort_by_key(|&(j, _)| j);
+                    let start = indices.len();
+                    for &(j, v) in &entries {
+                        if j as usize >= cols {
+                            let what = format!("row {i} has column {j}, but there are {cols} columns");
+                            return Ok(Err(SparseError { what }));
+                        }
+                        if indices.len() > start && indices.last() == Some(&j) {
+                            *values.last_mut().expect("an entry exists") += v;
+                        } else {
+                            indices.push(j);
+                            values.push(v);
+                        }
+                    }
+                    lengths.push(indices.len() - start);
+                }
+                Ok(Ok((lengths, indices, values)))
+            })
+            .collect();
+        let mut built = Vec::with_capacity(blocks.len());
+        for block in blocks {
+            match block? {
+                Ok(b) => built.push(b),
+                Err(e) => return Ok(Err(e)),
+            }
+        }
+        let nnz = built.iter().map(|b| b.1.len()).sum();
+        let mut m = CsrMatrix { cols, offsets: Vec::with_capacity(rows + 1), ..Default::default() };
+        m.offsets.push(0);
+        m.indices.reserve_exact(nnz);
+        m.values.reserve_exact(nnz);
+        for (lengths, indices, values) in built {
+            let mut at = m.indices.len();
+            m.offsets.extend(lengths.iter().map(|&l| {
+                at += l;
+                at
+            }));
+            m.indices.extend_from_slice(&indices);
+            m.values.extend_from_slice(&values);
+        }
+        Ok(Ok(m))
+    }
+
     /// `y = A x`, rows in parallel (each row summed in column order, so the result does not
     /// depend on the number of threads).
     ///
@@ -169,5 +244,53 @@ mod tests {
         assert!(CsrMatrix::from_rows(2, vec![vec![(2, 1.0)]]).is_err());
         let bad = CsrMatrix { cols: 2, offsets: vec![0, 2], indices: vec![1, 0], values: vec![1.0, 1.0] };
         assert!(bad.validate().is_err());
+    }
+
+    /// The parallel builder gives exactly `from_rows`'s matrix (several blocks, empty rows,
+    /// duplicate columns) and reports the first failing row.
+    #[test]
+    fn row_fn_builder_matches_from_rows() {
+        let n = 10_000;
+        let entry = |i: usize, r: usize| ((i * 7919 + r * 104_729) % n) as u32;
+        let make = |i: usize| -> Vec<(u32, f64)> {
+            (0..i % 5).map(|r| (entry(i, r % 3), (i as f64).sin() + r as f64 * 0.25)).collect()
+        };
+        let expected = CsrMatrix::from_rows(n, (0..n).map(make)).unwrap();
+        let built = CsrMatrix::try_from_row_fn::<_, (), _>(
+            n,
+            n,
+            || (),
+            |_, i, out| {
+                out.extend(make(i));
+                Ok(())
+            },
+        )
+        .unwrap()
+        .unwrap();
+        built.validate().unwrap();
+        assert_eq!(built, expected);
+        let failing = CsrMatrix::try_from_row_fn(
+            n,
+            n,
+            || (),
+            |_, i, out| {
+                if i % 4500 == 4499 {
+                    return Err(i);
+                }
+                out.push((0, 1.0));
+                Ok(())
+            },
+        );
+        assert_eq!(failing.unwrap_err(), 4499);
+        let wide = CsrMatrix::try_from_row_fn::<_, (), _>(
+            2,
+            2,
+            || (),
+            |_, i, out| {
+                out.push((i as u32 + 1, 1.0));
+                Ok(())
+            },
+        );
+        assert!(wide.unwrap().unwrap_err().what.contains("row 1 has column 2"));
     }
 }

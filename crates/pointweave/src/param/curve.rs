@@ -51,14 +51,23 @@ use rayon::prelude::*;
 use super::{convex_combination_map, ConvexMapParams, ParamError};
 use crate::graph::{connected_components, CsrGraph};
 use crate::laplacian::{Stencils, WeightKind};
-use crate::linalg::{symmetric_eigen3, FillOrdering, SolverReport};
+use crate::linalg::{FillOrdering, SolverReport};
 use crate::neighbourhood::{compute, Neighbourhood};
 use crate::progress::NoProgress;
 use crate::spatial::{morton, KdTree};
-use crate::types::Point3;
+use crate::types::{Aabb, Point3};
 
 /// Smallest one-sidedness of an end point found automatically (step 3 of the module docs).
 pub const END_ONE_SIDEDNESS: f64 = 0.35;
+
+/// Power-iteration steps for the principal direction of a refinement window. A window of
+/// `2w + 1` points along a curve with noise of about a spacing has an eigenvalue ratio
+/// `λ₂/λ₁ ≲ (noise / window length)²`, so the error of the chord start shrinks by that factor per
+/// step; 6 steps leave it below 1e-12 for windows of 8 or more spacings.
+const POWER_STEPS: usize = 6;
+
+/// Ranks per block of the sliding refinement windows (see `refine`).
+const SLIDE_BLOCK: usize = 256;
 
 /// Options of [`reconstruct_curve`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -182,18 +191,43 @@ impl CurveOrder {
     }
 }
 
-/// Representative (smallest index of its exact-coordinate class) of every point.
-fn representatives(points: &[Point3]) -> Vec<u32> {
+/// The distinct points in Morton order, with their exact duplicates: `members[runs[r]..runs[r +
+/// 1]]` are the input indices (ascending) of the points at the position of the `r`-th distinct
+/// point. One parallel sort by (Morton code, coordinate bits, index), so the order of distinct
+/// points depends on their positions only.
+fn distinct_in_morton_order(points: &[Point3]) -> (Vec<u32>, Vec<u32>) {
     let key = |p: &Point3| [p.x, p.y, p.z].map(|c| if c == 0.0 { 0 } else { c.to_bits() });
-    let mut keyed: Vec<([u64; 3], u32)> = points.par_iter().enumerate().map(|(i, p)| (key(p), i as u32)).collect();
+    let Some(bounds) = Aabb::from_points(points) else {
+        return (Vec::new(), vec![0]);
+    };
+    let codes = morton::codes(points, &bounds);
+    let mut keyed: Vec<(u64, [u64; 3], u32)> =
+        points.par_iter().zip(codes).enumerate().map(|(i, (p, c))| (c, key(p), i as u32)).collect();
     keyed.par_sort_unstable();
-    let mut rep: Vec<u32> = (0..points.len() as u32).collect();
-    for w in keyed.windows(2) {
-        if w[0].0 == w[1].0 {
-            rep[w[1].1 as usize] = rep[w[0].1 as usize];
+    let mut runs = Vec::with_capacity(points.len() + 1);
+    for (r, w) in keyed.iter().enumerate() {
+        if r == 0 || (w.0, w.1) != (keyed[r - 1].0, keyed[r - 1].1) {
+            runs.push(r as u32);
         }
     }
-    rep
+    runs.push(keyed.len() as u32);
+    (keyed.into_iter().map(|k| k.2).collect(), runs)
+}
+
+/// The permutation sorting `keys` ascending in the order of `f64::total_cmp` (ties by index),
+/// through one parallel sort of (ordered bits, index) pairs.
+fn sort_by_key(keys: &[f64]) -> Vec<u32> {
+    let ordered = |k: f64| {
+        let b = k.to_bits();
+        if b >> 63 == 1 {
+            !b
+        } else {
+            b | 1 << 63
+        }
+    };
+    let mut keyed: Vec<(u64, u32)> = keys.par_iter().enumerate().map(|(i, &k)| (ordered(k), i as u32)).collect();
+    keyed.par_sort_unstable();
+    keyed.into_iter().map(|(_, i)| i).collect()
 }
 
 #[derive(PartialEq)]
@@ -251,6 +285,33 @@ fn one_sidedness(points: &[Point3], graph: &CsrGraph, i: u32) -> f64 {
     }
 }
 
+/// The principal direction of the (scaled) covariance `c` by power iteration from `chord`,
+/// oriented along `chord`: the window is long and thin (its first eigenvalue far above the
+/// second), so a few steps converge.
+fn principal_direction(c: [[f64; 3]; 3], chord: Point3) -> Point3 {
+    let mut dir = chord.normalize_or_zero();
+    if dir == Point3::ZERO {
+        dir = Point3::X;
+    }
+    for _ in 0..POWER_STEPS {
+        let v = Point3::new(
+            c[0][0] * dir.x + c[0][1] * dir.y + c[0][2] * dir.z,
+            c[1][0] * dir.x + c[1][1] * dir.y + c[1][2] * dir.z,
+            c[2][0] * dir.x + c[2][1] * dir.y + c[2][2] * dir.z,
+        );
+        let len = v.length();
+        if !(len > 0.0 && len.is_finite()) {
+            break;
+        }
+        dir = v / len;
+    }
+    if dir.dot(chord) < 0.0 {
+        -dir
+    } else {
+        dir
+    }
+}
+
 /// One refinement pass (module docs, step 5): returns the new order and its parameters.
 ///
 /// For the point of rank `r`, the window of ranks `r − w ..= r + w` gives a centroid `m_r` and a
@@ -261,42 +322,63 @@ fn one_sidedness(points: &[Point3], graph: &CsrGraph, i: u32) -> f64 {
 /// the curve does not bias it to first order.
 fn refine(points: &[Point3], order: &[u32], w: usize) -> (Vec<u32>, Vec<f64>) {
     let m = order.len();
-    let q: Vec<Point3> = order.iter().map(|&i| points[i as usize]).collect();
-    let frames: Vec<(Point3, Point3)> = (0..m)
+    let q: Vec<Point3> = order.par_iter().map(|&i| points[i as usize]).collect();
+    // Window sums slide along the ranks: in each block of `SLIDE_BLOCK` ranks they start afresh,
+    // relative to the block's first point (so they stay small and exact enough), and are then
+    // updated by the point entering and the point leaving the window. Blocks are fixed, so the
+    // result does not depend on the thread count.
+    let q = &q;
+    let frames: Vec<(Point3, Point3)> = (0..m.div_ceil(SLIDE_BLOCK))
         .into_par_iter()
-        .with_min_len(2048)
-        .map(|r| {
-            let lo = r.saturating_sub(w);
-            let hi = (r + w + 1).min(m);
-            let window = &q[lo..hi];
-            let centre: Point3 = window.iter().copied().sum::<Point3>() / window.len() as f64;
-            let mut c = [[0.0; 3]; 3];
-            for p in window {
-                let d = (*p - centre).to_array();
-                for (a, row) in c.iter_mut().enumerate() {
-                    for (b, v) in row.iter_mut().enumerate() {
-                        *v += d[a] * d[b];
-                    }
+        .flat_map_iter(|block| {
+            let first = block * SLIDE_BLOCK;
+            let origin = q[first];
+            let window = |r: usize| (r.saturating_sub(w), (r + w + 1).min(m));
+            let (mut lo, mut hi) = window(first);
+            let mut sum = Point3::ZERO;
+            let mut sq = [0.0f64; 6];
+            let add = |sum: &mut Point3, sq: &mut [f64; 6], p: Point3, sign: f64| {
+                let d = p - origin;
+                *sum += d * sign;
+                for (v, x) in sq.iter_mut().zip([d.x * d.x, d.x * d.y, d.x * d.z, d.y * d.y, d.y * d.z, d.z * d.z]) {
+                    *v += sign * x;
                 }
+            };
+            for &p in &q[lo..hi] {
+                add(&mut sum, &mut sq, p, 1.0);
             }
-            let mut dir = symmetric_eigen3(c).vectors[2];
-            if !dir.is_finite() || dir == Point3::ZERO {
-                dir = (window[window.len() - 1] - window[0]).normalize_or_zero();
+            let mut out = Vec::with_capacity(SLIDE_BLOCK);
+            for r in first..(first + SLIDE_BLOCK).min(m) {
+                let (new_lo, new_hi) = window(r);
+                while hi < new_hi {
+                    add(&mut sum, &mut sq, q[hi], 1.0);
+                    hi += 1;
+                }
+                while lo < new_lo {
+                    add(&mut sum, &mut sq, q[lo], -1.0);
+                    lo += 1;
+                }
+                let count = (hi - lo) as f64;
+                let mean = sum / count;
+                // Covariance (times the count) about the window's centroid.
+                let c = [
+                    [sq[0] - count * mean.x * mean.x, sq[1] - count * mean.x * mean.y, sq[2] - count * mean.x * mean.z],
+                    [sq[1] - count * mean.x * mean.y, sq[3] - count * mean.y * mean.y, sq[4] - count * mean.y * mean.z],
+                    [sq[2] - count * mean.x * mean.z, sq[4] - count * mean.y * mean.z, sq[5] - count * mean.z * mean.z],
+                ];
+                let chord = q[hi - 1] - q[lo];
+                out.push((origin + mean, principal_direction(c, chord)));
             }
-            if dir.dot(window[window.len() - 1] - window[0]) < 0.0 {
-                dir = -dir;
-            }
-            (centre, dir)
+            out
         })
         .collect();
     let mut arc = vec![0.0; m];
     for r in 1..m {
         arc[r] = arc[r - 1] + (frames[r].0 - frames[r - 1].0).length();
     }
-    let s: Vec<f64> = (0..m).map(|r| arc[r] + (q[r] - frames[r].0).dot(frames[r].1)).collect();
-    let mut ranks: Vec<usize> = (0..m).collect();
-    ranks.sort_by(|&a, &b| s[a].total_cmp(&s[b]).then(a.cmp(&b)));
-    (ranks.iter().map(|&r| order[r]).collect(), ranks.iter().map(|&r| s[r]).collect())
+    let s: Vec<f64> = (0..m).into_par_iter().map(|r| arc[r] + (q[r] - frames[r].0).dot(frames[r].1)).collect();
+    let ranks = sort_by_key(&s);
+    (ranks.iter().map(|&r| order[r as usize]).collect(), ranks.iter().map(|&r| s[r as usize]).collect())
 }
 
 /// Orders `points`, sampled from one open curve, along it (module docs).
@@ -323,36 +405,39 @@ pub fn reconstruct_curve(points: &[Point3], params: &CurveParams) -> Result<Curv
         stage_seconds.push((name, clock.elapsed().as_secs_f64()));
         clock = Instant::now();
     };
-    let rep = representatives(points);
-    let mut distinct: Vec<u32> = (0..n as u32).filter(|&i| rep[i as usize] == i).collect();
+    let (members, runs) = distinct_in_morton_order(points);
     // Work in Morton order: neighbours are then close in memory for every later stage (the input
-    // is often in scan or random order). The order depends on the positions only.
-    let z_order = morton::order(&distinct.iter().map(|&i| points[i as usize]).collect::<Vec<_>>());
-    distinct = z_order.iter().map(|&r| distinct[r as usize]).collect();
-    let m = distinct.len();
+    // is often in scan or random order).
+    let m = runs.len() - 1;
     if m < 2 {
         return Err(CurveError::TooFewPoints { distinct: m });
     }
-    let mut local = vec![u32::MAX; n];
-    for (r, &i) in distinct.iter().enumerate() {
-        local[i as usize] = r as u32;
+    let distinct: Vec<u32> = runs[..m].iter().map(|&r| members[r as usize]).collect();
+    let mut local = vec![0u32; n];
+    for r in 0..m {
+        for &i in &members[runs[r] as usize..runs[r + 1] as usize] {
+            local[i as usize] = r as u32;
+        }
     }
-    let local_of = |i: u32| local[rep[i as usize] as usize];
     if let Some(ends) = params.ends {
-        if local_of(ends[0]) == local_of(ends[1]) {
+        if local[ends[0] as usize] == local[ends[1] as usize] {
             return Err(CurveError::BadEnds { ends, points: n });
         }
     }
-    let q: Vec<Point3> = distinct.iter().map(|&i| points[i as usize]).collect();
+    let q: Vec<Point3> = distinct.par_iter().map(|&i| points[i as usize]).collect();
     lap("duplicates");
     let k = params.k.min(m - 1);
     let tree = KdTree::new(&q).map_err(|_| CurveError::TooFewPoints { distinct: m })?;
     let nb = compute(&tree, Neighbourhood::Knn { k }, &NoProgress).map_err(|_| CurveError::ZeroK)?;
+    drop(tree);
     lap("neighbours");
-    let graph = CsrGraph::from_neighbourhoods(&nb);
+    let graph = CsrGraph::from_local_neighbourhoods(&nb);
     drop(nb);
-    let components = connected_components(&graph);
-    if components.count > 1 {
+    lap("graph");
+    // The first sweep also proves the graph connected (every point reached).
+    let (a, from_first) = farthest(&graph, &q, 0);
+    if from_first.iter().any(|d| d.is_infinite()) {
+        let components = connected_components(&graph);
         let point = components.labels.iter().position(|&l| l != 0).unwrap_or(0);
         return Err(CurveError::Disconnected {
             pieces: components.count,
@@ -361,12 +446,11 @@ pub fn reconstruct_curve(points: &[Point3], params: &CurveParams) -> Result<Curv
             k,
         });
     }
-    lap("graph");
+    drop(from_first);
+    let (b, from_a) = farthest(&graph, &q, a);
     let (ends_local, ends_found) = match params.ends {
-        Some(e) => ([local_of(e[0]), local_of(e[1])], false),
+        Some(e) => ([local[e[0] as usize], local[e[1] as usize]], false),
         None => {
-            let (a, _) = farthest(&graph, &q, 0);
-            let (b, _) = farthest(&graph, &q, a);
             let mut e = [a, b];
             e.sort_unstable();
             (e, true)
@@ -380,33 +464,30 @@ pub fn reconstruct_curve(points: &[Point3], params: &CurveParams) -> Result<Curv
         });
     }
     lap("ends");
-    // Number the points along the curve (by graph distance from the first end): the system is
-    // then banded, and its Cholesky factor needs no fill-reducing ordering (AMD on a scrambled
-    // million-point curve costs seconds, the banded factor a fraction of one).
-    let (_, from_start) = farthest(&graph, &q, ends_local[0]);
-    let mut along: Vec<u32> = (0..m as u32).collect();
-    along.par_sort_unstable_by(|&a, &b| from_start[a as usize].total_cmp(&from_start[b as usize]).then(a.cmp(&b)));
+    // Number the points along the curve (by graph distance from an end of a longest shortest
+    // path): the system is then banded, and its Cholesky factor needs no fill-reducing ordering
+    // (AMD on a scrambled million-point curve costs seconds, the banded factor a fraction of one).
+    let along = sort_by_key(&from_a);
+    drop(from_a);
     let rank = morton::inverse(&along);
-    let q_along: Vec<Point3> = along.iter().map(|&i| q[i as usize]).collect();
-    let mut stencils = Stencils {
-        offsets: vec![0],
-        indices: Vec::with_capacity(graph.targets.len()),
-        closed: vec![false; m],
-        ordered: false,
-    };
+    let q_along: Vec<Point3> = along.par_iter().map(|&i| q[i as usize]).collect();
+    let mut offsets = Vec::with_capacity(m + 1);
+    offsets.push(0);
     for &i in &along {
-        stencils.indices.extend(graph.neighbours(i as usize).iter().map(|&j| rank[j as usize]));
-        stencils.offsets.push(stencils.indices.len());
+        offsets.push(offsets.last().copied().unwrap_or(0) + graph.neighbours(i as usize).len());
     }
+    let indices: Vec<u32> =
+        along.par_iter().flat_map_iter(|&i| graph.neighbours(i as usize).iter().map(|&j| rank[j as usize])).collect();
+    let stencils = Stencils { offsets, indices, closed: vec![false; m], ordered: false };
     let mut map_params = params.map;
     if map_params.solver.ordering == FillOrdering::Amd {
         map_params.solver.ordering = FillOrdering::Natural;
     }
     let ends_along = ends_local.map(|e| rank[e as usize]);
     let map = convex_combination_map(&q_along, &stencils, &ends_along, &[[0.0, 0.0], [1.0, 0.0]], &map_params)?;
-    let mut t_local: Vec<f64> = (0..m).map(|i| map.uv[rank[i] as usize][0]).collect();
-    let mut order_local: Vec<u32> = (0..m as u32).collect();
-    order_local.par_sort_unstable_by(|&a, &b| t_local[a as usize].total_cmp(&t_local[b as usize]).then(a.cmp(&b)));
+    drop(stencils);
+    let mut t_local: Vec<f64> = (0..m).into_par_iter().map(|i| map.uv[rank[i] as usize][0]).collect();
+    let mut order_local = sort_by_key(&t_local);
     let harmonic_order = order_local.clone();
     lap("map");
     for _ in 0..params.refine_passes {
@@ -420,12 +501,11 @@ pub fn reconstruct_curve(points: &[Point3], params: &CurveParams) -> Result<Curv
     lap("refine");
     let refined_moves = order_local.iter().zip(&harmonic_order).filter(|(a, b)| a != b).count();
     // Expand to all input points: duplicates follow their representative.
-    let mut members: Vec<Vec<u32>> = vec![Vec::new(); m];
-    for i in 0..n as u32 {
-        members[local_of(i) as usize].push(i);
-    }
-    let order: Vec<u32> = order_local.iter().flat_map(|&r| members[r as usize].iter().copied()).collect();
-    let t: Vec<f64> = (0..n as u32).map(|i| t_local[local_of(i) as usize]).collect();
+    let order: Vec<u32> = order_local
+        .par_iter()
+        .flat_map_iter(|&r| members[runs[r as usize] as usize..runs[r as usize + 1] as usize].iter().copied())
+        .collect();
+    let t: Vec<f64> = local.par_iter().map(|&r| t_local[r as usize]).collect();
     let mut edges: Vec<f64> = order
         .windows(2)
         .map(|w| (points[w[0] as usize] - points[w[1] as usize]).length())

@@ -32,6 +32,7 @@
 pub mod border;
 pub mod curve;
 
+use rayon::prelude::*;
 use std::time::Instant;
 
 pub use border::{border_positions, BorderError, BorderShape, Spacing};
@@ -192,23 +193,34 @@ pub fn convex_combination_map(
         free_points.push(i);
     }
     let m = free_points.len();
-    let mut rhs = [vec![0.0; m], vec![0.0; m]];
-    let rows = free_points.iter().enumerate().map(|(r, &i)| {
-        let (cols, vals) = l.matrix.row(i);
-        let mut row = Vec::with_capacity(cols.len());
-        for (&j, &v) in cols.iter().zip(vals) {
-            let j = j as usize;
-            if free[j] {
-                row.push((unknown[j], v));
-            } else {
-                let q = positions[fixed_slot[j] as usize];
-                rhs[0][r] -= v * q[0];
-                rhs[1][r] -= v * q[1];
-            }
-        }
-        row
+    let a = CsrMatrix::try_from_row_fn::<_, (), _>(
+        m,
+        m,
+        || (),
+        |_, r, row| {
+            let (cols, vals) = l.matrix.row(free_points[r]);
+            row.extend(
+                cols.iter().zip(vals).filter(|&(&j, _)| free[j as usize]).map(|(&j, &v)| (unknown[j as usize], v)),
+            );
+            Ok(())
+        },
+    )
+    .expect("the rows cannot fail")
+    .expect("renumbered columns are in range");
+    // Right-hand sides: minus the weighted fixed positions, summed in column order.
+    let rhs: [Vec<f64>; 2] = [0, 1].map(|c| {
+        free_points
+            .par_iter()
+            .with_min_len(4096)
+            .map(|&i| {
+                let (cols, vals) = l.matrix.row(i);
+                cols.iter()
+                    .zip(vals)
+                    .filter(|&(&j, _)| !free[j as usize])
+                    .fold(0.0, |acc, (&j, &v)| acc - v * positions[fixed_slot[j as usize] as usize][c])
+            })
+            .collect()
     });
-    let a = CsrMatrix::from_rows(m, rows.collect::<Vec<_>>()).expect("renumbered columns are in range");
     let centre = positions.iter().fold([0.0, 0.0], |c, q| [c[0] + q[0], c[1] + q[1]]);
     let k = positions.len().max(1) as f64;
     let mut uv: Vec<[f64; 2]> = (0..n)
