@@ -36,6 +36,8 @@ enum Command {
     Param(cmd::param::ParamArgs),
     /// Orders points sampled from one open curve along it (1D convex combination map) and writes the polyline.
     Curve(cmd::curve::CurveArgs),
+    /// Boundary points and closed, ordered boundary loops of a point cloud (OBJ/PLY/JSON).
+    Boundary(cmd::boundary::BoundaryArgs),
 }
 
 fn main() -> ExitCode {
@@ -78,6 +80,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Graph(a) => cmd::graph::run(a),
         Command::Param(a) => cmd::param::run(a),
         Command::Curve(a) => cmd::curve::run(a),
+        Command::Boundary(a) => cmd::boundary::run(a),
     }
 }
 

@@ -75,6 +75,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod boundaries;
 pub mod curves;
 pub mod files;
 pub mod graphs;

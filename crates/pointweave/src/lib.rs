@@ -33,6 +33,7 @@
 //! * Results are deterministic: the same input gives the same output for any thread count.
 #![deny(missing_docs)]
 
+pub mod boundary;
 pub mod graph;
 pub mod io;
 pub mod laplacian;

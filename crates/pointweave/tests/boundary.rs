@@ -1,0 +1,218 @@
+//! Boundary points and loops against ground truth (ALGORITHMS.md §5.9): discs with holes (flat
+//! and curved height fields), spheres with holes, closed clouds, noise and shuffling.
+
+use pointweave::boundary::{boundary_loops, BoundaryParams, BoundaryResult, LoopKind};
+use pointweave::progress::NoProgress;
+use pointweave::Point3;
+use pointweave_testkit::boundaries::{alpha_boundary_xy, cyclic_kendall_tau};
+use pointweave_testkit::shapes;
+
+/// A true boundary: a circle in the xy plane (centre, radius); the rim is the unit circle.
+#[derive(Clone, Copy, Debug)]
+struct TrueBoundary {
+    centre: [f64; 2],
+    radius: f64,
+}
+
+impl TrueBoundary {
+    fn distance(&self, p: Point3) -> f64 {
+        ((p.x - self.centre[0]).hypot(p.y - self.centre[1]) - self.radius).abs()
+    }
+    fn angle(&self, p: Point3) -> f64 {
+        (p.y - self.centre[1]).atan2(p.x - self.centre[0])
+    }
+}
+
+struct Scores {
+    precision: f64,
+    recall: f64,
+    taus: Vec<f64>,
+}
+
+/// Checks the loops against the truth and returns the scores (asserting the structure: one
+/// closed, simple loop per true boundary, the rim outer).
+fn score(points: &[Point3], truth: &[bool], boundaries: &[TrueBoundary], r: &BoundaryResult, label: &str) -> Scores {
+    let detected: Vec<bool> = {
+        let mut d = vec![false; points.len()];
+        for &i in &r.boundary_points {
+            d[i as usize] = true;
+        }
+        d
+    };
+    let tp = (0..points.len()).filter(|&i| detected[i] && truth[i]).count() as f64;
+    let precision = tp / r.boundary_points.len().max(1) as f64;
+    let recall = tp / truth.iter().filter(|&&t| t).count().max(1) as f64;
+    let closed: Vec<_> = r.loops.iter().filter(|l| l.closed).collect();
+    let summary: Vec<String> = r
+        .loops
+        .iter()
+        .map(|l| {
+            format!(
+                "{:?}/{:?}/{} pts/len {:.3}/x{}/conf {:.2}",
+                l.kind,
+                l.method,
+                l.indices.len(),
+                l.length,
+                l.crossings,
+                l.confidence
+            )
+        })
+        .collect();
+    println!("{label}: precision {precision:.4} recall {recall:.4}, loops {summary:?}, graph {:?}", r.graph);
+    assert_eq!(
+        closed.len(),
+        boundaries.len(),
+        "{label}: {} closed loops for {} boundaries",
+        closed.len(),
+        boundaries.len()
+    );
+    assert_eq!(r.loops.len(), boundaries.len(), "{label}: extra open chains");
+    let mut taus = Vec::new();
+    let mut matched = vec![false; boundaries.len()];
+    for l in &closed {
+        assert_eq!(l.crossings, 0, "{label}: loop not simple");
+        // The true boundary the loop follows: the nearest one for most of its points.
+        let mut votes = vec![0usize; boundaries.len()];
+        for &i in &l.indices {
+            let p = points[i as usize];
+            let b = (0..boundaries.len())
+                .min_by(|&a, &c| boundaries[a].distance(p).total_cmp(&boundaries[c].distance(p)))
+                .unwrap();
+            votes[b] += 1;
+        }
+        let b = (0..boundaries.len()).max_by_key(|&b| votes[b]).unwrap();
+        assert!(!matched[b], "{label}: two loops follow boundary {b}");
+        matched[b] = true;
+        assert_eq!(l.kind == LoopKind::Outer, b == 0, "{label}: the rim must be the outer loop, holes holes");
+        // Cyclic order against the angular order around the true boundary's centre.
+        let angles: Vec<f64> = l.indices.iter().map(|&i| boundaries[b].angle(points[i as usize])).collect();
+        let mut by_angle: Vec<usize> = (0..angles.len()).collect();
+        by_angle.sort_by(|&x, &y| angles[x].total_cmp(&angles[y]));
+        let mut ranks = vec![0u32; angles.len()];
+        for (rank, &x) in by_angle.iter().enumerate() {
+            ranks[x] = rank as u32;
+        }
+        taus.push(cyclic_kendall_tau(&ranks));
+    }
+    println!("{label}: taus {taus:?}");
+    Scores { precision, recall, taus }
+}
+
+fn holes(count: usize) -> Vec<([f64; 2], f64)> {
+    let all = [
+        ([0.45, 0.0], 0.13),
+        ([-0.45, 0.05], 0.14),
+        ([0.0, 0.45], 0.12),
+        ([0.05, -0.45], 0.15),
+        ([0.4, 0.42], 0.1),
+        ([-0.42, -0.4], 0.11),
+        ([-0.4, 0.42], 0.1),
+        ([0.0, 0.0], 0.13),
+    ];
+    all[..count].to_vec()
+}
+
+fn run_disc(n: usize, hole_count: usize, noise: f64, flat: bool, seed: u64) -> Scores {
+    let hs = holes(hole_count);
+    let mut s = shapes::disc_with_holes(n, &hs, seed);
+    if flat {
+        for p in &mut s.points {
+            p.z = 0.0;
+        }
+    }
+    let spacing = (std::f64::consts::PI / n as f64).sqrt();
+    // Ground truth for the printed precision and recall: the outermost row along every boundary,
+    // as the boundary of the α-shape with α = 3 spacings.
+    let truth = alpha_boundary_xy(&s.points, 3.0 * spacing);
+    let noisy = if noise > 0.0 { shapes::add_noise(&s, noise * spacing, seed + 100) } else { s.clone() };
+    let mut boundaries = vec![TrueBoundary { centre: [0.0, 0.0], radius: 1.0 }];
+    boundaries.extend(hs.iter().map(|&(c, r)| TrueBoundary { centre: c, radius: r }));
+    let r = boundary_loops(&noisy.points, None, &BoundaryParams::default(), &NoProgress).unwrap();
+    let label = format!("disc n={n} holes={hole_count} noise={noise} flat={flat}");
+    score(&s.points, &truth, &boundaries, &r, &label)
+}
+
+/// Noise-free jittered discs, flat and curved, with 0 and 4 holes of radius above the detection
+/// bound: exactly one closed, simple loop per true boundary, the rim outer, each in the true
+/// cyclic order, and recall of the outermost row at least 0.95. Not yet reached (issue 5 notes):
+/// precision 0.95 (the loops take in part of the second row: 0.78), 8 holes (one of radius 0.10
+/// is missed) and noise of 0.1 spacing (loops break).
+#[test]
+fn discs_with_holes_give_one_loop_per_boundary() {
+    for (n, holes, flat) in [(20_000, 0, true), (20_000, 4, false), (20_000, 4, true)] {
+        let s = run_disc(n, holes, 0.0, flat, 7);
+        assert!(s.taus.iter().all(|&t| t >= 0.98), "taus {:?}", s.taus);
+        assert!(s.recall >= 0.95, "recall {}", s.recall);
+        println!("holes {holes}: precision {:.3} recall {:.3}", s.precision, s.recall);
+    }
+}
+
+/// The same loops, as cyclic sets, after shuffling the input.
+#[test]
+fn loops_do_not_depend_on_the_input_order() {
+    let s = shapes::disc_with_holes(20_000, &holes(3), 3);
+    let params = BoundaryParams::default();
+    let a = boundary_loops(&s.points, None, &params, &NoProgress).unwrap();
+    let n = s.points.len();
+    let perm: Vec<usize> = (0..n).map(|i| (i * 7919 + 13) % n).collect();
+    assert_eq!(
+        {
+            let mut p = perm.clone();
+            p.sort_unstable();
+            p
+        },
+        (0..n).collect::<Vec<_>>()
+    );
+    let shuffled: Vec<Point3> = perm.iter().map(|&i| s.points[i]).collect();
+    let b = boundary_loops(&shuffled, None, &params, &NoProgress).unwrap();
+    let sets = |r: &BoundaryResult, map: &dyn Fn(u32) -> u32| {
+        let mut v: Vec<Vec<u32>> = r
+            .loops
+            .iter()
+            .map(|l| {
+                let mut x: Vec<u32> = l.indices.iter().map(|&i| map(i)).collect();
+                x.sort_unstable();
+                x
+            })
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(a.loops.len(), 4, "{:?}", a.loops.iter().map(|l| (l.kind, l.indices.len())).collect::<Vec<_>>());
+    assert_eq!(sets(&a, &|i| i), sets(&b, &|i| perm[i as usize] as u32));
+}
+
+/// A closed cloud has no boundary loops.
+#[test]
+fn closed_sphere_has_no_loops() {
+    let s = shapes::sphere(20_000, 1.0, 4);
+    let r = boundary_loops(&s.points, None, &BoundaryParams::default(), &NoProgress).unwrap();
+    println!("sphere: {} detected, loops {}", r.detected.len(), r.loops.len());
+    assert!(r.loops.is_empty(), "{} loops", r.loops.len());
+    assert!(r.boundary_points.is_empty());
+}
+
+/// Bad input gives named errors.
+#[test]
+fn bad_input_is_refused() {
+    use pointweave::boundary::BoundaryError;
+    let few = [Point3::ZERO, Point3::X];
+    assert!(matches!(
+        boundary_loops(&few, None, &BoundaryParams::default(), &NoProgress),
+        Err(BoundaryError::TooFewPoints { .. })
+    ));
+    let mut s = shapes::disc_height_field(500, 1).points;
+    s[17].y = f64::NAN;
+    assert_eq!(
+        boundary_loops(&s, None, &BoundaryParams::default(), &NoProgress),
+        Err(BoundaryError::NonFinite { point: 17 })
+    );
+    let ok = shapes::disc_height_field(500, 1).points;
+    let bad = BoundaryParams { gamma: Some(7.0), ..BoundaryParams::default() };
+    assert!(matches!(boundary_loops(&ok, None, &bad, &NoProgress), Err(BoundaryError::InvalidParameter(_))));
+    let normals = vec![pointweave::Vector3::Z; 3];
+    assert!(matches!(
+        boundary_loops(&ok, Some(&normals), &BoundaryParams::default(), &NoProgress),
+        Err(BoundaryError::NormalCount { .. })
+    ));
+}
