@@ -375,3 +375,50 @@ fn curve_orders_a_shuffled_noisy_spiral_and_refuses_closed_curves() {
     assert_eq!(run(&["curve", input, "-o", no, "--ends", "1"]).status.code(), Some(2));
     assert_dir_holds_only(dir.path(), &["spiral.xyz", "spiral.obj", "circle.xyz"]);
 }
+
+#[test]
+fn boundary_writes_loops_as_obj_ply_and_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let holes = [([0.45, 0.0], 0.13), ([-0.45, 0.05], 0.14)];
+    let s = shapes::disc_with_holes(20_000, &holes, 7);
+    let input = dir.path().join("disc.xyz");
+    write_xyz(&input, &s.points);
+    let input = input.to_str().unwrap();
+    let json_out = dir.path().join("loops.json");
+    let o = run(&["boundary", input, "-o", json_out.to_str().unwrap(), "--json", "-j", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["closed_loops"], 3, "{r}");
+    assert_eq!(r["open_chains"], 0);
+    let file: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json_out).unwrap()).unwrap();
+    let loops = file["loops"].as_array().unwrap();
+    assert_eq!(loops[0]["kind"], "outer");
+    assert!(loops[1..].iter().all(|l| l["kind"] == "hole" && l["closed"] == true));
+    // OBJ: the input points and one closed polyline per loop; PLY: the loops' edges.
+    let obj = dir.path().join("loops.obj");
+    let o = run(&["boundary", input, "-o", obj.to_str().unwrap(), "-j", "1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let back = pointweave::io::read(&obj).unwrap();
+    assert_eq!(back.cloud.positions.len(), s.points.len());
+    assert_eq!(back.polylines.len(), 3);
+    assert!(back.polylines.iter().all(|p| p.closed));
+    let first: Vec<u32> = loops[0]["indices"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap() as u32).collect();
+    assert_eq!(back.polylines[0].indices, first, "same loops for 1 and 2 threads");
+    let ply = dir.path().join("loops.ply");
+    assert!(run(&["boundary", input, "-o", ply.to_str().unwrap()]).status.success());
+    let edges = pointweave::io::read(&ply).unwrap().edges.len();
+    let total: usize = loops.iter().map(|l| l["indices"].as_array().unwrap().len()).sum();
+    assert_eq!(edges, total, "a closed loop of m points has m edges");
+    // Points only: the detected points as a cloud; loops in a point format are refused.
+    let pts = dir.path().join("b.xyz");
+    assert!(run(&["boundary", input, "-o", pts.to_str().unwrap(), "--points-only"]).status.success());
+    assert!(!pointweave::io::read(&pts).unwrap().cloud.positions.is_empty());
+    let o = run(&["boundary", input, "-o", dir.path().join("l.xyz").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let tiny = dir.path().join("tiny.xyz");
+    write_xyz(&tiny, &s.points[..5]);
+    assert_input_error(
+        &run(&["boundary", tiny.to_str().unwrap(), "-o", dir.path().join("t.obj").to_str().unwrap()]),
+        "needs more than",
+    );
+}

@@ -25,6 +25,9 @@
 //!    chain. A block that is not outerplanar after step 4 is ordered the same way and flagged.
 //! 6. **Smoothing** (§5.7): a loop vertex `v` between `u` and `w` is dropped when `uw` is an edge
 //!    of the graph and `v` is within `0.1 |uw|` of it (zigzags through two-point-thick bands).
+//! 7. **Band thinning** (ours): a vertex `v` that lies more than `0.3 |uw|` beyond the segment of
+//!    its loop neighbours towards the surface (towards the centroid of its non-boundary
+//!    neighbours) belongs to the inner row of a band and is dropped, pass after pass.
 //!
 //! Components with fewer than [`LoopParams::min_points`] points are left out as noise (reported
 //! as a count, never silently).
