@@ -132,15 +132,24 @@ fn run_disc(n: usize, hole_count: usize, noise: f64, flat: bool, seed: u64) -> S
     score(&s.points, &truth, &boundaries, &r, &label)
 }
 
-/// Noise-free jittered discs, flat and curved, with 0 and 4 holes of radius above the detection
-/// bound: exactly one closed, simple loop per true boundary, the rim outer, each in the true
-/// cyclic order, and recall of the outermost row at least 0.95. Not yet reached (issue 5 notes):
-/// precision 0.95 (the loops take in part of the second row: 0.78), 8 holes (one of radius 0.10
-/// is missed) and noise of 0.1 spacing (loops break).
+/// Jittered discs, flat and curved, with 0, 4 and 8 holes of radius above the detection bound,
+/// noise-free and with Gaussian noise of 0.1 spacing: exactly one closed, simple loop per true
+/// boundary, the rim outer, each in the true cyclic order (τ ≥ 0.98), and recall of the outermost
+/// row at least 0.95. Not reached yet (issue 5 notes): precision 0.95 against that row (the loops
+/// take in part of the second row: 0.76–0.81).
 #[test]
 fn discs_with_holes_give_one_loop_per_boundary() {
-    for (n, holes, flat) in [(20_000, 0, true), (20_000, 4, false), (20_000, 4, true)] {
-        let s = run_disc(n, holes, 0.0, flat, 7);
+    let cases = [
+        (20_000, 0, 0.0, true),
+        (20_000, 0, 0.1, true),
+        (20_000, 4, 0.0, false),
+        (20_000, 4, 0.1, false),
+        (20_000, 8, 0.0, true),
+        (40_000, 8, 0.0, false),
+        (40_000, 8, 0.1, false),
+    ];
+    for (n, holes, noise, flat) in cases {
+        let s = run_disc(n, holes, noise, flat, 7);
         assert!(s.taus.iter().all(|&t| t >= 0.98), "taus {:?}", s.taus);
         assert!(s.recall >= 0.95, "recall {}", s.recall);
         println!("holes {holes}: precision {:.3} recall {:.3}", s.precision, s.recall);
@@ -215,4 +224,32 @@ fn bad_input_is_refused() {
         boundary_loops(&ok, Some(&normals), &BoundaryParams::default(), &NoProgress),
         Err(BoundaryError::NormalCount { .. })
     ));
+}
+
+/// A sphere with three round caps cut off: three closed hole loops (no loop encloses the others
+/// in projection, so none is outer), each simple and following one cap rim.
+#[test]
+fn sphere_with_holes_gives_one_hole_loop_per_cap() {
+    let caps = [
+        pointweave::Vector3::Z,
+        pointweave::Vector3::new(1.0, 0.0, -0.3).normalize(),
+        pointweave::Vector3::new(-0.5, -0.8, -0.2).normalize(),
+    ];
+    let cos = 0.3f64.cos();
+    let s = shapes::sphere(30_000, 1.0, 9);
+    let points: Vec<Point3> =
+        s.points.iter().copied().filter(|p| caps.iter().all(|c| p.normalize().dot(*c) < cos)).collect();
+    let r = boundary_loops(&points, None, &BoundaryParams::default(), &NoProgress).unwrap();
+    let summary: Vec<_> = r.loops.iter().map(|l| (l.kind, l.closed, l.indices.len(), l.crossings)).collect();
+    println!("sphere with 3 holes: {summary:?}");
+    assert_eq!(r.loops.len(), 3, "{summary:?}");
+    let mut followed = Vec::new();
+    for l in &r.loops {
+        assert!(l.closed && l.crossings == 0 && l.kind == LoopKind::Hole, "{summary:?}");
+        let centre = l.indices.iter().map(|&i| points[i as usize]).sum::<Point3>().normalize();
+        let cap = (0..3).max_by(|&a, &b| centre.dot(caps[a]).total_cmp(&centre.dot(caps[b]))).unwrap();
+        followed.push(cap);
+    }
+    followed.sort_unstable();
+    assert_eq!(followed, vec![0, 1, 2]);
 }

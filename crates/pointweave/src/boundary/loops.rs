@@ -8,8 +8,9 @@
 //! 3. **Inner-edge removal** (the separating plane of Fig. 5.4): for an edge `ab` with mean
 //!    normal `n` and direction `t`, the plane through the midpoint `m` with normal `ν = t × n`
 //!    contains the edge and the surface normal. If the non-boundary points within `|ab|` of `m`
-//!    lie on both sides of it, farther than `0.1 |ab|`, the surface surrounds the edge: it runs
-//!    through the interior (across a thick band or a narrow part) and is removed.
+//!    and beside the edge (their projection on the edge's line falls inside it) lie on both sides
+//!    of it, farther than [`LoopParams::inner_margin`] `|ab|`, the surface surrounds the edge: it runs through the interior
+//!    (across a thick band or a narrow part) and is removed.
 //! 4. Per connected component: **spurs** (degree-1 vertices) are removed repeatedly; then the
 //!    **optimization step** of §5.7 in one greedy pass: edges are visited from the longest down
 //!    and an edge is deleted when both its endpoints keep degree at least 2 (it is not
@@ -22,7 +23,9 @@
 //!    ordered by the 1D barycentric map between the two ends of a longest shortest path
 //!    (Algorithm 4, BARYCENTRIC BICONNECT) and closed when its ends are within
 //!    [`LoopParams::close_factor`] median edges of each other, else returned as an **open**
-//!    chain. A block that is not outerplanar after step 4 is ordered the same way and flagged.
+//!    chain. A block that is not outerplanar after step 4 is ordered by the map of Algorithm 1
+//!    and walked along its edges in that order (the vertices of a parallel path are skipped);
+//!    the loop is flagged.
 //! 6. **Smoothing** (§5.7): a loop vertex `v` between `u` and `w` is dropped when `uw` is an edge
 //!    of the graph and `v` is within `0.1 |uw|` of it (zigzags through two-point-thick bands).
 //! 7. **Band thinning** (ours): a vertex `v` that lies more than `0.3 |uw|` beyond the segment of
@@ -54,7 +57,8 @@ pub struct LoopParams {
     pub k: usize,
     /// Ends of a chain closer than this many median edge lengths are joined. Default 5.
     pub close_factor: f64,
-    /// Side margin of the separating-plane test, relative to the edge length. Default 0.1.
+    /// Side margin of the separating-plane test, relative to the edge length. Default 0.25 (the
+    /// 0.1 of ALGORITHMS.md §5.5 cut the outer loop of a randomly sampled square with holes).
     pub inner_margin: f64,
     /// Smallest component (in points) that becomes a loop or chain. Default 8.
     pub min_points: usize,
@@ -62,7 +66,7 @@ pub struct LoopParams {
 
 impl Default for LoopParams {
     fn default() -> Self {
-        LoopParams { k: 6, close_factor: 5.0, inner_margin: 0.1, min_points: 8 }
+        LoopParams { k: 6, close_factor: 5.0, inner_margin: 0.25, min_points: 8 }
     }
 }
 
@@ -103,7 +107,7 @@ pub struct GraphCounts {
     pub inner_edges_removed: usize,
     /// Connected components after the removal.
     pub components: usize,
-    /// Components smaller than [`LoopParams::min_points`] (left out).
+    /// Components, or loops after thinning, smaller than [`LoopParams::min_points`] (left out).
     pub small_components: usize,
     /// Non-essential edges deleted by the optimization step.
     pub pruned_edges: usize,
@@ -150,8 +154,15 @@ pub(crate) fn extract(
             cloud.ball(m, len, None, found);
             let margin = params.inner_margin * len;
             let (mut left, mut right) = (false, false);
+            let t = (pb - pa) / len;
             for q in found.iter().filter(|q| !is_boundary[q.index as usize]) {
-                let side = nu.dot(all[q.index as usize] - m);
+                let d = all[q.index as usize] - m;
+                // Only the slab across the edge: points beside it, not beyond its ends (where a
+                // bending boundary or a missed boundary point would otherwise count).
+                if t.dot(d).abs() > 0.5 * len {
+                    continue;
+                }
+                let side = nu.dot(d);
                 left |= side > margin;
                 right |= side < -margin;
             }
@@ -181,6 +192,10 @@ pub(crate) fn extract(
     let mut loops = Vec::new();
     for (l, pruned) in results.into_iter().flatten() {
         counts.pruned_edges += pruned;
+        if l.vertices.len() < params.min_points.max(3) {
+            counts.small_components += 1;
+            continue;
+        }
         loops.push(l);
     }
     (loops, counts)
@@ -270,7 +285,7 @@ fn component_loop(
         let (order, method) = match hamiltonian_cycle(&bg, Weights::Uniform) {
             Ok(cycle) => (cycle, LoopMethod::HamiltonianCircuit),
             Err(_) => (
-                chain_order(&bg, &sub.iter().map(|&v| b[vs[v as usize] as usize]).collect::<Vec<_>>()),
+                circuit_walk(&bg, &sub.iter().map(|&v| b[vs[v as usize] as usize]).collect::<Vec<_>>()),
                 LoopMethod::NotOuterplanar,
             ),
         };
@@ -363,6 +378,34 @@ fn chain_order(g: &CsrGraph, p: &[Point3]) -> Vec<u32> {
     };
     order.sort_by(|&x, &y| phi[x as usize].total_cmp(&phi[y as usize]).then(x.cmp(&y)));
     order
+}
+
+/// A circuit through a biconnected block that is not outerplanar (a band that splits into parallel
+/// paths for a stretch): the 1D barycentric map with 0 at a degree-2 vertex `s` and 1 at a
+/// neighbour `t` (as in Algorithm 1; the edge `st` is on every circuit) orders the vertices, and
+/// the walk from `s` in that order steps only to vertices adjacent to where it is, skipping the
+/// others (the parallel path's vertices, left out as interior points).
+fn circuit_walk(g: &CsrGraph, p: &[Point3]) -> Vec<u32> {
+    let n = g.len();
+    let s = (0..n as u32).find(|&v| g.degree(v as usize) == 2).unwrap_or(0);
+    let Some(&t) = g.neighbours(s as usize).last() else {
+        return vec![s];
+    };
+    let stencils = Stencils::from_graph(g);
+    let params = ConvexMapParams { weights: WeightKind::Uniform, ..ConvexMapParams::default() };
+    let Ok(map) = convex_combination_map(p, &stencils, &[s, t], &[[0.0, 0.0], [1.0, 0.0]], &params) else {
+        return chain_order(g, p);
+    };
+    let mut order: Vec<u32> = (0..n as u32).collect();
+    order.sort_by(|&x, &y| map.uv[x as usize][0].total_cmp(&map.uv[y as usize][0]).then(x.cmp(&y)));
+    let mut walk = vec![order[0]];
+    for &v in &order[1..] {
+        let here = *walk.last().expect("not empty");
+        if g.neighbours(here as usize).binary_search(&v).is_ok() {
+            walk.push(v);
+        }
+    }
+    walk
 }
 
 /// Drops the loop vertices that sit within 0.1 of the length of a graph edge joining their two
