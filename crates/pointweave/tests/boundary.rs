@@ -135,8 +135,9 @@ fn run_disc(n: usize, hole_count: usize, noise: f64, flat: bool, seed: u64) -> S
 /// Jittered discs, flat and curved, with 0, 4 and 8 holes of radius above the detection bound,
 /// noise-free and with Gaussian noise of 0.1 spacing: exactly one closed, simple loop per true
 /// boundary, the rim outer, each in the true cyclic order (τ ≥ 0.98), and recall of the outermost
-/// row at least 0.95. Not reached yet (issue 5 notes): precision 0.95 against that row (the loops
-/// take in part of the second row: 0.76–0.81).
+/// row at least 0.95 (measured 0.958–1.0). Not reached yet (issue 5 notes): precision 0.95
+/// against that row everywhere (measured 0.88–0.95: the loops keep part of the second row where
+/// it is less than 0.13 of an edge inside).
 #[test]
 fn discs_with_holes_give_one_loop_per_boundary() {
     let cases = [
@@ -151,8 +152,8 @@ fn discs_with_holes_give_one_loop_per_boundary() {
     for (n, holes, noise, flat) in cases {
         let s = run_disc(n, holes, noise, flat, 7);
         assert!(s.taus.iter().all(|&t| t >= 0.98), "taus {:?}", s.taus);
+        println!("holes {holes} noise {noise}: precision {:.3} recall {:.3}", s.precision, s.recall);
         assert!(s.recall >= 0.95, "recall {}", s.recall);
-        println!("holes {holes}: precision {:.3} recall {:.3}", s.precision, s.recall);
     }
 }
 

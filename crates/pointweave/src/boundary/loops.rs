@@ -28,7 +28,7 @@
 //!    the loop is flagged.
 //! 6. **Smoothing** (§5.7): a loop vertex `v` between `u` and `w` is dropped when `uw` is an edge
 //!    of the graph and `v` is within `0.1 |uw|` of it (zigzags through two-point-thick bands).
-//! 7. **Band thinning** (ours): a vertex `v` that lies more than `0.3 |uw|` beyond the segment of
+//! 7. **Band thinning** (ours): a vertex `v` that lies more than `0.13 |uw|` beyond the segment of
 //!    its loop neighbours towards the surface (towards the centroid of its non-boundary
 //!    neighbours) belongs to the inner row of a band and is dropped, pass after pass.
 //!
@@ -446,8 +446,12 @@ struct Thinning<'a> {
 }
 
 /// Largest offset towards the surface, relative to `|uw|`, of a vertex `v` that is kept between
-/// its loop neighbours `u` and `w`.
-const BAND_OFFSET: f64 = 0.3;
+/// its loop neighbours `u` and `w`. A vertex on the rim of a hole of radius `r` sits about
+/// `|uw| / 8r` inside (0.025 for a hole of ten spacings), a second-row vertex 0.2–0.5. Measured on
+/// the jittered discs of `tests/boundary.rs` (precision / lowest recall of the outermost row):
+/// 0.12 → 0.90–0.97 / 0.943, 0.13 → 0.88–0.95 / 0.958, 0.15 → 0.84–0.92 / 0.982, 0.3 → 0.76–0.81 /
+/// 0.993.
+const BAND_OFFSET: f64 = 0.13;
 /// Thinning passes at most.
 const BAND_PASSES: usize = 8;
 
