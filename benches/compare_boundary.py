@@ -290,7 +290,7 @@ def run_round(r, a, C, work, ops):
     inp = C["ply"]
     first = r == 0
     for op in ops:
-        tag = "%s.r%d" % (op, r)
+        tag = "%s.%s.r%d" % (C["name"], op, r)
         waited = wait_idle(a.wait_idle) if a.wait_idle > 0 else None
         entry = {"load1_before": os.getloadavg()[0]}
         if waited is not None:
@@ -394,7 +394,9 @@ def ratio(x):
 
 def markdown(meta, s, rounds, ops):
     L = ["| | |", "|---|---|"]
-    for key in ("machine", "date", "commit", "input", "points", "gt", "parameters", "threads", "runs", "load"):
+    meta = dict(meta, binary="%s (built %s, sha256 %s...)" % (
+        meta["pointweave"]["binary"], meta["pointweave"]["binary_mtime"], meta["pointweave"]["binary_sha256"]))
+    for key in ("machine", "date", "commit", "binary", "input", "points", "gt", "parameters", "threads", "runs", "load"):
         L.append("| %s | %s |" % (key, meta.get(key)))
     r0 = rounds[0] if rounds else {}
     L += ["", "Scores (round 1): P/R/F1 on point indices against the alpha-shape GT; tol = the same within "
@@ -521,7 +523,9 @@ def main():
         "spacing": {"sqrt_pi_over_n": float(np.sqrt(np.pi / a.n)), "mean_nn": C["s"], "r30": C["r30"]},
         "boundaries": a.holes + 1,
         "holes": [{"centre": list(c), "radius": r} for c, r in C["holes"]],
-        "pointweave": {"binary": os.path.abspath(a.pointweave), "version": sh("%s --version" % a.pointweave)},
+        "pointweave": {"binary": os.path.abspath(a.pointweave), "version": sh("%s --version" % a.pointweave),
+                       "binary_mtime": sh("date -r %s '+%%Y-%%m-%%d %%H:%%M:%%S %%Z'" % a.pointweave),
+                       "binary_sha256": sh("sha256sum %s | cut -c1-16" % a.pointweave)},
         "versions": {"numpy": np.__version__, "python": platform.python_version(),
                      "scipy": sh("%s -c 'import scipy; print(scipy.__version__)'" % sys.executable),
                      "open3d": sh("%s -c 'import open3d; print(open3d.__version__)'" % sys.executable),

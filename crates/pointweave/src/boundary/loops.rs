@@ -35,13 +35,11 @@
 //! Components with fewer than [`LoopParams::min_points`] points are left out as noise (reported
 //! as a count, never silently).
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
-
 use rayon::prelude::*;
 
 use crate::graph::{
-    biconnected_components, connected_components, gabriel_subgraph, hamiltonian_cycle, CsrGraph, Weights,
+    biconnected_components, connected_components, farthest_vertex, gabriel_subgraph, hamiltonian_cycle, CsrGraph,
+    Weights,
 };
 use crate::laplacian::{Stencils, WeightKind};
 use crate::neighbourhood::{compute, Neighbourhood, Neighbourhoods};
@@ -321,50 +319,12 @@ fn steps_off_graph(g: &CsrGraph, order: &[u32], closed: bool) -> usize {
     (0..steps).filter(|&i| g.neighbours(order[i] as usize).binary_search(&order[(i + 1) % n]).is_err()).count()
 }
 
-#[derive(PartialEq)]
-struct Item(f64, u32);
-impl Eq for Item {}
-impl PartialOrd for Item {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Item {
-    fn cmp(&self, other: &Self) -> Ordering {
-        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
-    }
-}
-
-/// The vertex farthest from `source` along `g` (Euclidean edge lengths; ties: smallest index).
-fn farthest(g: &CsrGraph, p: &[Point3], source: u32) -> u32 {
-    let mut dist = vec![f64::INFINITY; g.len()];
-    let mut heap = BinaryHeap::new();
-    dist[source as usize] = 0.0;
-    heap.push(Item(0.0, source));
-    while let Some(Item(d, v)) = heap.pop() {
-        if d > dist[v as usize] {
-            continue;
-        }
-        for &w in g.neighbours(v as usize) {
-            let nd = d + p[v as usize].distance(p[w as usize]);
-            if nd < dist[w as usize] {
-                dist[w as usize] = nd;
-                heap.push(Item(nd, w));
-            }
-        }
-    }
-    (0..g.len() as u32)
-        .filter(|&v| dist[v as usize].is_finite())
-        .max_by(|&a, &c| dist[a as usize].total_cmp(&dist[c as usize]).then(c.cmp(&a)))
-        .unwrap_or(source)
-}
-
 /// The vertices of the connected graph `g` ordered by the 1D barycentric map (uniform weights)
 /// with 0 and 1 at the ends of a longest shortest path (Algorithm 4's map).
 fn chain_order(g: &CsrGraph, p: &[Point3]) -> Vec<u32> {
     let n = g.len();
-    let a = farthest(g, p, 0);
-    let z = farthest(g, p, a);
+    let (a, _) = farthest_vertex(g, p, 0);
+    let (z, _) = farthest_vertex(g, p, a);
     let mut order: Vec<u32> = (0..n as u32).collect();
     if a == z {
         return order;

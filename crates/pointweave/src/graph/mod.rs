@@ -21,6 +21,7 @@ pub mod gabriel;
 pub mod msg;
 pub mod mst;
 pub mod outerplanar;
+pub mod shortest_paths;
 pub mod union_find;
 
 pub use blocks::{biconnected_components, Blocks};
@@ -32,6 +33,7 @@ pub use mst::{minimum_spanning_forest, SpanningForest, WeightedEdge};
 pub use outerplanar::{
     barycentric_map, hamiltonian_cycle, test_outerplanar, OuterplanarError, OuterplanarTest, Weights,
 };
+pub use shortest_paths::farthest_vertex;
 pub use union_find::UnionFind;
 
 /// Why a graph could not be built.

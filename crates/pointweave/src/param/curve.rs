@@ -42,14 +42,12 @@
 //! The result does not depend on the thread count or, as a set of (point, position) pairs, on the
 //! input order (ties are broken by point index only between exactly equal parameters).
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
 use std::time::Instant;
 
 use rayon::prelude::*;
 
 use super::{convex_combination_map, ConvexMapParams, ParamError};
-use crate::graph::{connected_components, CsrGraph};
+use crate::graph::{connected_components, farthest_vertex, CsrGraph};
 use crate::laplacian::{Stencils, WeightKind};
 use crate::linalg::{FillOrdering, SolverReport};
 use crate::neighbourhood::{compute, Neighbourhood};
@@ -230,46 +228,6 @@ fn sort_by_key(keys: &[f64]) -> Vec<u32> {
     keyed.into_iter().map(|(_, i)| i).collect()
 }
 
-#[derive(PartialEq)]
-struct Item(f64, u32);
-impl Eq for Item {}
-impl PartialOrd for Item {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Item {
-    fn cmp(&self, other: &Self) -> Ordering {
-        // Min-heap on distance, then index.
-        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
-    }
-}
-
-/// The vertex farthest from `source` along the graph (Euclidean edge lengths; ties: smallest
-/// index), and the distances.
-fn farthest(graph: &CsrGraph, points: &[Point3], source: u32) -> (u32, Vec<f64>) {
-    let mut dist = vec![f64::INFINITY; graph.len()];
-    let mut heap = BinaryHeap::new();
-    dist[source as usize] = 0.0;
-    heap.push(Item(0.0, source));
-    while let Some(Item(d, v)) = heap.pop() {
-        if d > dist[v as usize] {
-            continue;
-        }
-        for &w in graph.neighbours(v as usize) {
-            let nd = d + (points[v as usize] - points[w as usize]).length();
-            if nd < dist[w as usize] {
-                dist[w as usize] = nd;
-                heap.push(Item(nd, w));
-            }
-        }
-    }
-    let far = (0..graph.len() as u32)
-        .max_by(|&a, &b| dist[a as usize].total_cmp(&dist[b as usize]).then(b.cmp(&a)))
-        .unwrap_or(0);
-    (far, dist)
-}
-
 fn one_sidedness(points: &[Point3], graph: &CsrGraph, i: u32) -> f64 {
     let nb = graph.neighbours(i as usize);
     if nb.is_empty() {
@@ -435,7 +393,7 @@ pub fn reconstruct_curve(points: &[Point3], params: &CurveParams) -> Result<Curv
     drop(nb);
     lap("graph");
     // The first sweep also proves the graph connected (every point reached).
-    let (a, from_first) = farthest(&graph, &q, 0);
+    let (a, from_first) = farthest_vertex(&graph, &q, 0);
     if from_first.iter().any(|d| d.is_infinite()) {
         let components = connected_components(&graph);
         let point = components.labels.iter().position(|&l| l != 0).unwrap_or(0);
@@ -447,7 +405,7 @@ pub fn reconstruct_curve(points: &[Point3], params: &CurveParams) -> Result<Curv
         });
     }
     drop(from_first);
-    let (b, from_a) = farthest(&graph, &q, a);
+    let (b, from_a) = farthest_vertex(&graph, &q, a);
     let (ends_local, ends_found) = match params.ends {
         Some(e) => ([local[e[0] as usize], local[e[1] as usize]], false),
         None => {
