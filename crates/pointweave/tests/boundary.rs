@@ -254,3 +254,25 @@ fn sphere_with_holes_gives_one_hole_loop_per_cap() {
     followed.sort_unstable();
     assert_eq!(followed, vec![0, 1, 2]);
 }
+
+/// Given (true) normals replace the estimate: the same boundaries are found, and the loops run
+/// with the surface on their left around the given normals (the rim counter-clockwise seen from
+/// above, the holes clockwise).
+#[test]
+fn given_normals_are_used_and_orient_the_loops() {
+    let hs = holes(4);
+    let s = shapes::disc_with_holes(20_000, &hs, 7);
+    let r = boundary_loops(&s.points, Some(&s.normals), &BoundaryParams::default(), &NoProgress).unwrap();
+    assert_eq!(r.loops.len(), 5);
+    for l in &r.loops {
+        assert!(l.closed && l.crossings == 0);
+        let poly: Vec<[f64; 2]> = l.indices.iter().map(|&i| [s.points[i as usize].x, s.points[i as usize].y]).collect();
+        let area: f64 = (0..poly.len())
+            .map(|i| {
+                let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+                a[0] * b[1] - a[1] * b[0]
+            })
+            .sum::<f64>();
+        assert_eq!(area > 0.0, l.kind == LoopKind::Outer, "{:?} with signed area {area}", l.kind);
+    }
+}

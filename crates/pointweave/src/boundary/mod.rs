@@ -2,9 +2,10 @@
 //! appendix A; ALGORITHMS.md §5 and §10).
 //!
 //! [`boundary_loops`] runs the whole pipeline:
-//! 1. **Normals and frames**: PCA normals on the `k` nearest neighbours, oriented by the
-//!    minimum-spanning-tree propagation (`normals::estimate_normals`); given normals (from the
-//!    file) only decide the signs.
+//! 1. **Normals and frames**: given normals (from the file; all finite and non-zero) are used as
+//!    they are, with any tangent basis as the frame (the peers, too, take the file's normals);
+//!    otherwise PCA normals on the `k` nearest neighbours, oriented by the minimum-spanning-tree
+//!    propagation (`normals::estimate_normals`), which is most of the time at 1M points.
 //! 2. **Detection** ([`detect`]): the opening-angle criterion, by default on the Delaunay
 //!    neighbourhoods of the same `k` neighbours with `γ = 0.9π` (what that guarantees for holes and
 //!    corners is in [`detect`]'s docs).
@@ -29,7 +30,7 @@ pub use loops::{LoopMethod, LoopParams};
 
 use crate::local_delaunay::{local_delaunay, LocalDelaunayError};
 use crate::neighbourhood::{Neighbourhood, Neighbourhoods};
-use crate::normals::{NormalParams, NormalsError};
+use crate::normals::{LocalFrame, NormalParams, NormalsError};
 use crate::progress::Progress;
 use crate::spatial::KdTree;
 use crate::types::{Point3, Vector3};
@@ -195,7 +196,8 @@ fn resolve(points: &[Point3], params: &BoundaryParams) -> Result<(usize, f64), B
 }
 
 /// The boundary points and the ordered boundary loops of `points` (module docs). `normals`, if
-/// given, decide the signs of the estimated normals (and so the loops' orientation).
+/// given and all finite and non-zero, are used instead of estimated ones (otherwise they only
+/// decide the signs of the estimate, and so the loops' orientation).
 ///
 /// # Errors
 /// [`BoundaryError`]: non-finite coordinates, too few points, bad parameters or normal count,
@@ -219,27 +221,48 @@ pub fn boundary_loops(
         clock = Instant::now();
     };
     let tree = KdTree::new(points).map_err(|e| BoundaryError::InvalidParameter(e.to_string()))?;
-    let normal_params = NormalParams { neighbourhood: Neighbourhood::Knn { k }, ..NormalParams::default() };
-    let estimated = crate::normals::estimate_normals_with_index(&tree, &normal_params, progress)?;
-    let mut n: Vec<Vector3> = estimated.normals().to_vec();
-    if let Some(given) = normals {
-        for (e, g) in n.iter_mut().zip(given) {
-            if e.dot(*g) < 0.0 {
-                *e = -*e;
-            }
+    // Usable given normals (every one finite and non-zero) replace the estimate: the frames are
+    // any tangent basis of them. Otherwise PCA normals, oriented by the MST propagation.
+    let usable = normals.filter(|g| g.iter().all(|v| v.is_finite() && v.length_squared() > 0.0));
+    let (n, frames, nb): (Vec<Vector3>, Vec<LocalFrame>, Neighbourhoods) = match usable {
+        Some(given) => {
+            let nb =
+                crate::neighbourhood::compute(&tree, Neighbourhood::Knn { k }, progress).map_err(NormalsError::from)?;
+            let n: Vec<Vector3> = given.iter().map(|v| v.normalize()).collect();
+            let frames = n
+                .iter()
+                .map(|v| {
+                    let (tangent1, tangent2) = v.any_orthonormal_pair();
+                    LocalFrame { tangent1, tangent2 }
+                })
+                .collect();
+            (n, frames, nb)
         }
-    }
-    let nb = &estimated.neighbourhoods;
+        None => {
+            let normal_params = NormalParams { neighbourhood: Neighbourhood::Knn { k }, ..NormalParams::default() };
+            let estimated = crate::normals::estimate_normals_with_index(&tree, &normal_params, progress)?;
+            let mut n: Vec<Vector3> = estimated.normals().to_vec();
+            if let Some(given) = normals {
+                for (e, g) in n.iter_mut().zip(given) {
+                    if e.dot(*g) < 0.0 {
+                        *e = -*e;
+                    }
+                }
+            }
+            (n, estimated.pca.frames, estimated.neighbourhoods)
+        }
+    };
+    let nb = &nb;
     lap("normals");
     let delaunay = match params.criterion {
-        Criterion::Delaunay => Some(local_delaunay(points, nb, &estimated.pca.frames)?),
+        Criterion::Delaunay => Some(local_delaunay(points, nb, &frames)?),
         Criterion::Knn => None,
     };
     let lists = match &delaunay {
         Some(d) => detect::NeighbourLists::Delaunay(d),
         None => detect::NeighbourLists::Knn(nb),
     };
-    let angles = detect::opening_angles(points, &estimated.pca.frames, lists);
+    let angles = detect::opening_angles(points, &frames, lists);
     let low = params.gamma_low.unwrap_or(match params.criterion {
         Criterion::Delaunay => DEFAULT_GAMMA_LOW.min(gamma),
         Criterion::Knn => gamma,
