@@ -22,7 +22,7 @@
 //! corner is missed when `α ≥ 2π − γ` (198° at `γ = 0.9π`, 270° at `γ = π/2`); a point on the rim of
 //! a circular hole of radius `r` sees `2·arccos(R / 2r)`, so the hole is found when
 //! `r > R / (2 cos(γ/2))`: `r > 3.2 R` at `γ = 0.9π` (with the default `k = 16`, `R` is about 2.3
-//! mean spacings on an even sample, so holes wider than about 7.5 spacings in radius), and
+//! mean spacings on an even sample, so holes wider than about 7 spacings in radius), and
 //! `r > 0.71 R` at `γ = π/2`. Smaller holes are found in part or not at all.
 //! [`hole_radius_bound`] computes the bound.
 
@@ -78,11 +78,12 @@ fn largest_gap(angles: &mut [f64], sorted: bool) -> f64 {
         angles.sort_unstable_by(f64::total_cmp);
     }
     let mut gap = 0.0f64;
-    for i in 0..angles.len() {
-        let next = angles[(i + 1) % angles.len()];
-        let d = (next - angles[i]).rem_euclid(std::f64::consts::TAU);
-        // Equal directions in a cyclic list of one repeated direction: the full turn is open.
-        gap = gap.max(if d == 0.0 && angles.len() == 1 { std::f64::consts::TAU } else { d });
+    let last = angles.len() - 1;
+    for i in 0..=last {
+        let d = (angles[(i + 1) % angles.len()] - angles[i]).rem_euclid(std::f64::consts::TAU);
+        // The step from the last direction back to the first closes the turn: when every
+        // direction is the same, it is the whole turn that is open.
+        gap = gap.max(if d == 0.0 && i == last { std::f64::consts::TAU } else { d });
     }
     gap
 }
@@ -161,6 +162,9 @@ mod tests {
         let mut ccw = [3.0, -3.0, -1.0, 1.0];
         let g = largest_gap(&mut ccw, true);
         assert!((g - 2.0).abs() < 1e-12, "{g}");
+        // All neighbours in one direction (duplicates along a ray): the whole turn is open.
+        assert_eq!(largest_gap(&mut [0.5, 0.5, 0.5], false), 2.0 * PI);
+        assert_eq!(largest_gap(&mut [0.5, 0.5], true), 2.0 * PI);
     }
 
     #[test]
