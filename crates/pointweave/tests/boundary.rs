@@ -121,23 +121,28 @@ fn run_disc(n: usize, hole_count: usize, noise: f64, flat: bool, seed: u64) -> S
         }
     }
     let spacing = (std::f64::consts::PI / n as f64).sqrt();
-    // Ground truth for the printed precision and recall: the outermost row along every boundary,
-    // as the boundary of the α-shape with α = 3 spacings.
-    let truth = alpha_boundary_xy(&s.points, 3.0 * spacing);
     let noisy = if noise > 0.0 { shapes::add_noise(&s, noise * spacing, seed + 100) } else { s.clone() };
+    // Ground truth: the outermost row along every boundary, as the boundary of the α-shape with
+    // α = 3 spacings of the xy positions of the data (what the cloud shows; with noise, points
+    // move across the row by about their jitter). The same row of the noise-free positions is
+    // scored too and printed.
+    let truth = alpha_boundary_xy(&noisy.points, 3.0 * spacing);
     let mut boundaries = vec![TrueBoundary { centre: [0.0, 0.0], radius: 1.0 }];
     boundaries.extend(hs.iter().map(|&(c, r)| TrueBoundary { centre: c, radius: r }));
     let r = boundary_loops(&noisy.points, None, &BoundaryParams::default(), &NoProgress).unwrap();
     let label = format!("disc n={n} holes={hole_count} noise={noise} flat={flat}");
+    if noise > 0.0 {
+        let clean_truth = alpha_boundary_xy(&s.points, 3.0 * spacing);
+        let clean = score(&s.points, &clean_truth, &boundaries, &r, &format!("{label} (noise-free row)"));
+        println!("{label}: against the noise-free row: precision {:.3} recall {:.3}", clean.precision, clean.recall);
+    }
     score(&s.points, &truth, &boundaries, &r, &label)
 }
 
 /// Jittered discs, flat and curved, with 0, 4 and 8 holes of radius above the detection bound,
 /// noise-free and with Gaussian noise of 0.1 spacing: exactly one closed, simple loop per true
-/// boundary, the rim outer, each in the true cyclic order (τ ≥ 0.98), and recall of the outermost
-/// row at least 0.95 (measured 0.958–1.0). Not reached yet (issue 5 notes): precision 0.95
-/// against that row everywhere (measured 0.88–0.95: the loops keep part of the second row where
-/// it is less than 0.13 of an edge inside).
+/// boundary, the rim outer, each in the true cyclic order (τ ≥ 0.98), and precision and recall
+/// of the outermost row of the data at least 0.95.
 #[test]
 fn discs_with_holes_give_one_loop_per_boundary() {
     let cases = [
@@ -154,6 +159,7 @@ fn discs_with_holes_give_one_loop_per_boundary() {
         assert!(s.taus.iter().all(|&t| t >= 0.98), "taus {:?}", s.taus);
         println!("holes {holes} noise {noise}: precision {:.3} recall {:.3}", s.precision, s.recall);
         assert!(s.recall >= 0.95, "recall {}", s.recall);
+        assert!(s.precision >= 0.95, "precision {}", s.precision);
     }
 }
 

@@ -125,6 +125,7 @@ pub fn run(args: BoundaryArgs) -> anyhow::Result<()> {
         "closed_loops": closed,
         "open_chains": result.loops.len() - closed,
         "graph": result.graph,
+        "second_look": result.second_look,
         "stages": result.stage_seconds.iter().map(|(k, v)| (k.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
         "timings": timings.to_json(),
     });

@@ -28,9 +28,11 @@
 
 use rayon::prelude::*;
 
-use crate::local_delaunay::DelaunayNeighbourhoods;
+use crate::local_delaunay::{point_star, DelaunayNeighbourhoods, StarBuffers};
 use crate::neighbourhood::Neighbourhoods;
+use crate::normals::pca::point_fit;
 use crate::normals::LocalFrame;
+use crate::spatial::{KdTree, Neighbour, SpatialIndex};
 use crate::types::Point3;
 
 /// Which neighbours the opening angle is measured on.
@@ -144,6 +146,268 @@ pub(crate) enum NeighbourLists<'a> {
     Delaunay(&'a DelaunayNeighbourhoods),
     /// Raw kNN rows.
     Knn(&'a Neighbourhoods),
+}
+
+/// Smallest spread ratio `√(μ_min / μ_max)` of a neighbourhood's projected positions (2D
+/// covariance eigenvalues `μ`) that counts as surrounding the point: a half disc gives 0.53, a
+/// quarter disc 0.73, a 30° wedge about 0.3, the rows of an anisotropic sample (all `k`
+/// neighbours on the point's own row) nearly 0.
+pub const MIN_SPREAD: f64 = 0.25;
+/// The second look enlarges a flat neighbourhood to at most this many times `k`.
+pub const MAX_GROWTH: usize = 8;
+/// The gap probe searches this many times the point's reach `R_p` (its `k`-th neighbour).
+pub const PROBE_REACH: f64 = 8.0;
+/// A probed point `q` sees `p` when `|pq|` is at most this many times `q`'s own reach.
+pub const PROBE_SEEN: f64 = 1.5;
+/// The probe's cone: within 30° of the gap's bisector (cos² 30° = 0.75).
+const PROBE_COS2: f64 = 0.75;
+/// Probes per candidate at most (each adds one point to its neighbourhood).
+const MAX_PROBES: usize = 4;
+
+/// What [`second_look`] did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct SecondLook {
+    /// Candidates looked at again (opening angle above the hysteresis threshold).
+    pub candidates: usize,
+    /// Candidates whose neighbourhood gained reverse neighbours.
+    pub with_reverse: usize,
+    /// Candidates whose flat neighbourhood was enlarged.
+    pub enlarged: usize,
+    /// Candidates whose gap held a point that sees them (added by the probe).
+    pub probed: usize,
+    /// Candidates whose opening angle fell to the threshold or below (no longer boundary points).
+    pub cleared: usize,
+}
+
+/// Second look at the candidates (ours; module docs): every point whose opening angle exceeds
+/// `low` is measured again on its `k` nearest neighbours **plus its reverse neighbours** (the
+/// points that have it among their own `k` nearest: across a jump in sampling density the sparse
+/// side's points see the dense edge, while the dense edge's `k` nearest all lie on the dense
+/// side), and, when those neighbours are **flat** (spread ratio below [`MIN_SPREAD`]: the
+/// point's own row of an anisotropic sample), on the `2k`, `4k`, … up to [`MAX_GROWTH`]`·k`
+/// nearest until they are not (with a PCA frame of the enlarged set when `refit`, i.e. the
+/// normals were estimated). `angles` are updated in place.
+///
+/// On an even sample a boundary point's reverse neighbours lie within about the same reach `R`
+/// and its neighbourhood is a half disc (spread 0.53), so the hole bound of the module docs is
+/// unchanged; only rows of an anisotropic sample see farther.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn second_look(
+    points: &[Point3],
+    tree: &KdTree,
+    nb: &Neighbourhoods,
+    frames: &[LocalFrame],
+    refit: bool,
+    angles: &mut [f64],
+    gamma: f64,
+    low: f64,
+) -> SecondLook {
+    let n = points.len();
+    let candidate: Vec<bool> = angles.iter().map(|&a| a > low).collect();
+    let ids: Vec<u32> = (0..n as u32).filter(|&i| candidate[i as usize]).collect();
+    // Reverse neighbours of the candidates: pairs (candidate, point that lists it), sorted.
+    let mut reverse: Vec<(u32, u32)> = (0..n as u32)
+        .into_par_iter()
+        .with_min_len(4096)
+        .flat_map_iter(|j| {
+            let candidate = &candidate;
+            nb.of(j as usize).iter().filter(move |&&i| candidate[i as usize]).map(move |&i| (i, j))
+        })
+        .collect();
+    reverse.par_sort_unstable();
+    let k = nb.of(ids.first().map_or(0, |&i| i as usize)).len().max(1);
+    let results: Vec<(f64, bool, bool, bool)> = ids
+        .par_iter()
+        .map_init(
+            || (Vec::<u32>::new(), Vec::<Neighbour>::new(), StarBuffers::default(), Vec::<u32>::new(), Vec::new()),
+            |(list, found, buffers, star, dirs), &i| {
+                let iu = i as usize;
+                let mut frame = frames[iu];
+                list.clear();
+                list.extend_from_slice(nb.of(iu));
+                let mut enlarged = false;
+                let mut size = list.len();
+                while spread(points, iu, list, &frame) < MIN_SPREAD && size < MAX_GROWTH * k && size + 1 < n {
+                    size = (2 * size).min(MAX_GROWTH * k).min(n - 1);
+                    tree.knn(points[iu], size, f64::INFINITY, Some(i), found);
+                    list.clear();
+                    list.extend(found.iter().map(|f| f.index));
+                    if refit {
+                        frame = point_fit(points, iu, list).1;
+                    }
+                    enlarged = true;
+                }
+                let from = reverse.partition_point(|&(c, _)| c < i);
+                let to = reverse.partition_point(|&(c, _)| c <= i);
+                let before = list.len();
+                list.extend(reverse[from..to].iter().map(|&(_, j)| j));
+                list.sort_unstable();
+                list.dedup();
+                let with_reverse = list.len() > before;
+                let p = points[iu];
+                let normal = frame.tangent1.cross(frame.tangent2);
+                let reach_p = nb.distances_of(iu).last().copied().unwrap_or(0.0);
+                let mut angle = star_gap(points, iu, list, &frame, buffers, star, dirs);
+                let mut probed = false;
+                for _ in 0..MAX_PROBES {
+                    if angle.gap <= low || reach_p == 0.0 {
+                        break;
+                    }
+                    // Probe the middle of the gap: the nearest point within 30° of its bisector
+                    // (and within 45° of the tangent plane) that has p within 1.5 times its reach.
+                    let g = frame.tangent1 * angle.bisector.cos() + frame.tangent2 * angle.bisector.sin();
+                    let hit = tree.nearest_where(p, PROBE_REACH * reach_p, |j| {
+                        let ju = j as usize;
+                        if ju == iu {
+                            return false;
+                        }
+                        let d = points[ju] - p;
+                        let h = d.dot(normal);
+                        let along = d.dot(g);
+                        let planar2 = d.length_squared() - h * h;
+                        along > 0.0
+                            && along * along >= PROBE_COS2 * planar2
+                            && h * h <= planar2
+                            && d.length() <= PROBE_SEEN * nb.distances_of(ju).last().copied().unwrap_or(0.0)
+                    });
+                    let Some(hit) = hit else { break };
+                    list.push(hit.index);
+                    probed = true;
+                    angle = star_gap(points, iu, list, &frame, buffers, star, dirs);
+                }
+                (angle.gap, with_reverse, enlarged, probed)
+            },
+        )
+        .collect();
+    let mut counts = SecondLook { candidates: ids.len(), ..SecondLook::default() };
+    for (&i, (angle, with_reverse, enlarged, probed)) in ids.iter().zip(results) {
+        counts.with_reverse += usize::from(with_reverse);
+        counts.enlarged += usize::from(enlarged);
+        counts.probed += usize::from(probed);
+        if angles[i as usize] > gamma && angle <= gamma {
+            counts.cleared += 1;
+        }
+        angles[i as usize] = angle;
+    }
+    counts
+}
+
+/// The largest gap of a star and the direction (radians, in the frame) of its bisector.
+struct Gap {
+    gap: f64,
+    bisector: f64,
+}
+
+/// The Delaunay star of point `i` among `list` and its largest gap (`star`, `dirs`: buffers).
+fn star_gap(
+    points: &[Point3],
+    i: usize,
+    list: &[u32],
+    frame: &LocalFrame,
+    buffers: &mut StarBuffers,
+    star: &mut Vec<u32>,
+    dirs: &mut Vec<f64>,
+) -> Gap {
+    star.clear();
+    point_star(points, i, list, frame, buffers, star);
+    let p = points[i];
+    dirs.clear();
+    dirs.extend(star.iter().filter_map(|&j| {
+        let d = points[j as usize] - p;
+        let (x, y) = (d.dot(frame.tangent1), d.dot(frame.tangent2));
+        (x != 0.0 || y != 0.0).then(|| y.atan2(x))
+    }));
+    if dirs.len() < 2 {
+        return Gap { gap: std::f64::consts::TAU, bisector: dirs.first().map_or(0.0, |a| a + std::f64::consts::PI) };
+    }
+    let (mut gap, mut bisector) = (0.0f64, 0.0);
+    let last = dirs.len() - 1;
+    for k in 0..=last {
+        let d = (dirs[(k + 1) % dirs.len()] - dirs[k]).rem_euclid(std::f64::consts::TAU);
+        let d = if d == 0.0 && k == last { std::f64::consts::TAU } else { d };
+        if d > gap {
+            gap = d;
+            bisector = dirs[k] + 0.5 * d;
+        }
+    }
+    Gap { gap, bisector }
+}
+
+/// Spread ratio `√(μ_min / μ_max)` of the projections of `list` onto `frame` (0 for fewer than
+/// two distinct projections).
+fn spread(points: &[Point3], i: usize, list: &[u32], frame: &LocalFrame) -> f64 {
+    let p = points[i];
+    let m = list.len() as f64;
+    if list.len() < 2 {
+        return 0.0;
+    }
+    let (mut sx, mut sy) = (0.0, 0.0);
+    let proj: Vec<(f64, f64)> = list
+        .iter()
+        .map(|&j| {
+            let d = points[j as usize] - p;
+            let q = (d.dot(frame.tangent1), d.dot(frame.tangent2));
+            sx += q.0;
+            sy += q.1;
+            q
+        })
+        .collect();
+    let (mx, my) = (sx / m, sy / m);
+    let (mut a, mut b, mut c) = (0.0, 0.0, 0.0);
+    for (x, y) in proj {
+        let (dx, dy) = (x - mx, y - my);
+        a += dx * dx;
+        b += dx * dy;
+        c += dy * dy;
+    }
+    let half_trace = 0.5 * (a + c);
+    let root = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+    let (big, small) = (half_trace + root, (half_trace - root).max(0.0));
+    if big <= 0.0 {
+        0.0
+    } else {
+        (small / big).sqrt()
+    }
+}
+
+/// Empty-disc radius, in median star-edge lengths, from which a point counts as exposed
+/// ([`exposed`]).
+pub const EXPOSURE_ALPHA: f64 = 2.5;
+
+/// Whether point `i` is **exposed** (an α-shape boundary point of its own neighbourhood): in its
+/// tangent plane, some disc of radius at least [`EXPOSURE_ALPHA`] times the median length of its
+/// Delaunay star edges touches it and holds none of its neighbours. The largest such empty disc
+/// is the farthest vertex of its Voronoi cell, i.e. the largest circumradius of its fan triangles,
+/// and unbounded for an open fan. An outermost-row point is exposed (an open fan, or on a hole's
+/// rim a fan triangle across the hole whose circumcircle is about the hole); a point of the
+/// second row is not (its empty discs are about one spacing wide), nor is a rim point set back
+/// by more than about a sixth of a spacing between its two rim neighbours.
+pub(crate) fn exposed(points: &[Point3], frames: &[LocalFrame], d: &DelaunayNeighbourhoods, i: usize) -> bool {
+    if d.open[i] {
+        return true;
+    }
+    let p = points[i];
+    let f = frames[i];
+    let project = |j: u32| {
+        let v = points[j as usize] - p;
+        (v.dot(f.tangent1), v.dot(f.tangent2))
+    };
+    let mut lengths: Vec<f64> = d.of(i).iter().map(|&j| points[j as usize].distance(p)).collect();
+    if lengths.is_empty() {
+        return true;
+    }
+    let mid = lengths.len() / 2;
+    let median = *lengths.select_nth_unstable_by(mid, f64::total_cmp).1;
+    let alpha = EXPOSURE_ALPHA * median;
+    d.fan(i).any(|[_, a, b]| {
+        let (ax, ay) = project(a);
+        let (bx, by) = project(b);
+        let cross = (ax * by - ay * bx).abs();
+        let (la, lb, lab) =
+            ((ax * ax + ay * ay).sqrt(), (bx * bx + by * by).sqrt(), ((ax - bx).powi(2) + (ay - by).powi(2)).sqrt());
+        // Circumradius |a||b||a − b| / (2 |a × b|) >= alpha, without dividing.
+        la * lb * lab >= 2.0 * alpha * cross
+    })
 }
 
 #[cfg(test)]

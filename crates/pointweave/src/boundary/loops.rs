@@ -109,6 +109,8 @@ pub struct GraphCounts {
     pub small_components: usize,
     /// Non-essential edges deleted by the optimization step.
     pub pruned_edges: usize,
+    /// Loop vertices dropped as not exposed (`detect::exposed`, Delaunay criterion only).
+    pub unexposed: usize,
 }
 
 /// The loops of the boundary points `b` (positions) with normals `nb` (any sign), where `cloud`
@@ -291,16 +293,31 @@ fn component_loop(
         let vertices = thin.apply(b, smooth(b, graph, to_global(&order, sub), true), true);
         return Some((RawLoop { left_out: m - vertices.len(), vertices, closed: true, method, non_edges }, pruned));
     }
-    // A chain of blocks: order the vertices still in the graph by the 1D map between its ends.
-    let sub: Vec<u32> = (0..m as u32).filter(|&v| degree[v as usize] > 0).collect();
-    if sub.len() < 3 {
+    let (sub, sub_edges, order) = if 2 * in_graph < m {
+        // Mostly trees (a loop broken by missed points is a path, which the spur removal eats
+        // whole): the chain is a longest shortest path of the whole component; what hangs off
+        // it is left out.
+        let all_edges: Vec<[u32; 2]> = edges.iter().map(|e| e.1).collect();
+        let cg = CsrGraph::from_edges(m, &all_edges).expect("local edges");
+        let pts: Vec<Point3> = vs.iter().map(|&v| b[v as usize]).collect();
+        let order = crate::graph::double_sweep_path(&cg, &pts, 0);
+        ((0..m as u32).collect::<Vec<u32>>(), all_edges, order)
+    } else {
+        // A chain of blocks: order the vertices still in the graph by the 1D map between its
+        // ends.
+        let sub: Vec<u32> = (0..m as u32).filter(|&v| degree[v as usize] > 0).collect();
+        let sub_local = |v: u32| sub.binary_search(&v).expect("a vertex in the graph") as u32;
+        let sub_edges: Vec<[u32; 2]> = kept.iter().map(|e| [sub_local(e[0]), sub_local(e[1])]).collect();
+        let sg = CsrGraph::from_edges(sub.len(), &sub_edges).expect("sub edges");
+        let pts: Vec<Point3> = sub.iter().map(|&v| b[vs[v as usize] as usize]).collect();
+        let order = chain_order(&sg, &pts);
+        (sub, sub_edges, order)
+    };
+    if order.len() < 3 {
         return None;
     }
-    let sub_local = |v: u32| sub.binary_search(&v).expect("a vertex in the graph") as u32;
-    let sub_edges: Vec<[u32; 2]> = kept.iter().map(|e| [sub_local(e[0]), sub_local(e[1])]).collect();
     let sg = CsrGraph::from_edges(sub.len(), &sub_edges).expect("sub edges");
     let pts: Vec<Point3> = sub.iter().map(|&v| b[vs[v as usize] as usize]).collect();
-    let order = chain_order(&sg, &pts);
     let non_edges = steps_off_graph(&sg, &order, false);
     let mut lengths: Vec<f64> = sub_edges.iter().map(|e| pts[e[0] as usize].distance(pts[e[1] as usize])).collect();
     let mid = lengths.len() / 2;

@@ -165,6 +165,8 @@ pub struct BoundaryResult {
     pub median_reach: f64,
     /// Smallest hole radius guaranteed to be found at the median reach ([`hole_radius_bound`]).
     pub guaranteed_hole_radius: f64,
+    /// What the detection's second look did ([`detect::second_look`]).
+    pub second_look: detect::SecondLook,
     /// Counts of the graph stages.
     pub graph: loops::GraphCounts,
     /// Wall time per stage in seconds: normals, detection, loops, classification.
@@ -262,11 +264,17 @@ pub fn boundary_loops(
         Some(d) => detect::NeighbourLists::Delaunay(d),
         None => detect::NeighbourLists::Knn(nb),
     };
-    let angles = detect::opening_angles(points, &frames, lists);
+    let mut angles = detect::opening_angles(points, &frames, lists);
     let low = params.gamma_low.unwrap_or(match params.criterion {
         Criterion::Delaunay => DEFAULT_GAMMA_LOW.min(gamma),
         Criterion::Knn => gamma,
     });
+    let second_look = match params.criterion {
+        Criterion::Delaunay => {
+            detect::second_look(points, &tree, nb, &frames, usable.is_none(), &mut angles, gamma, low)
+        }
+        Criterion::Knn => detect::SecondLook::default(),
+    };
     let is_boundary = detect::hysteresis(&angles, gamma, low, lists);
     let boundary_points: Vec<u32> = (0..points.len() as u32).filter(|&i| is_boundary[i as usize]).collect();
     let median_reach = median_reach(nb);
@@ -281,13 +289,26 @@ pub fn boundary_loops(
             gamma_low: low,
             median_reach,
             guaranteed_hole_radius: hole_radius_bound(median_reach, gamma),
+            second_look,
             graph: loops::GraphCounts::default(),
             stage_seconds,
         });
     }
     let b: Vec<Point3> = boundary_points.iter().map(|&i| points[i as usize]).collect();
     let bn: Vec<Vector3> = boundary_points.iter().map(|&i| n[i as usize]).collect();
-    let (raw, graph) = loops::extract(&b, &bn, &boundary_points, &tree, nb, &is_boundary, &params.loops);
+    let (mut raw, mut graph) = loops::extract(&b, &bn, &boundary_points, &tree, nb, &is_boundary, &params.loops);
+    if let Some(d) = &delaunay {
+        // Loop vertices are the exposed points (the outermost row; detect::exposed).
+        raw.retain_mut(|r| {
+            let before = r.vertices.len();
+            r.vertices.retain(|&v| detect::exposed(points, &frames, d, boundary_points[v as usize] as usize));
+            r.left_out += before - r.vertices.len();
+            graph.unexposed += before - r.vertices.len();
+            let keep = r.vertices.len() >= params.loops.min_points.max(3);
+            graph.small_components += usize::from(!keep);
+            keep
+        });
+    }
     lap("loops");
     let mut result_loops = finish_loops(points, &n, nb, &is_boundary, &boundary_points, raw);
     sort_loops(&mut result_loops);
@@ -305,6 +326,7 @@ pub fn boundary_loops(
         gamma_low: low,
         median_reach,
         guaranteed_hole_radius: hole_radius_bound(median_reach, gamma),
+        second_look,
         graph,
         stage_seconds,
     })

@@ -33,7 +33,7 @@ pub use mst::{minimum_spanning_forest, SpanningForest, WeightedEdge};
 pub use outerplanar::{
     barycentric_map, hamiltonian_cycle, test_outerplanar, OuterplanarError, OuterplanarTest, Weights,
 };
-pub use shortest_paths::farthest_vertex;
+pub use shortest_paths::{double_sweep_path, farthest_vertex};
 pub use union_find::UnionFind;
 
 /// Why a graph could not be built.

@@ -1,6 +1,6 @@
 //! Single-source shortest paths with Euclidean edge lengths (Dijkstra), and the farthest vertex:
 //! the step of the double sweep that finds the ends of a longest shortest path (curve ends,
-//! chain ends of boundary loops).
+//! chain ends of boundary loops), and the path between those ends.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -53,6 +53,39 @@ pub fn farthest_vertex(graph: &CsrGraph, points: &[Point3], source: u32) -> (u32
     (far, dist)
 }
 
+/// A longest shortest path of the component of `start` by the double sweep: `a` farthest from
+/// `start`, `z` farthest from `a`, and the vertices of a shortest path from `a` to `z`, in order
+/// (a single vertex when the component has no edge). On a tree this is the exact diameter path
+/// (the chains of boundary points of `boundary::loops`).
+///
+/// # Panics
+/// As [`farthest_vertex`].
+pub fn double_sweep_path(graph: &CsrGraph, points: &[Point3], start: u32) -> Vec<u32> {
+    let (a, _) = farthest_vertex(graph, points, start);
+    let (z, dist) = farthest_vertex(graph, points, a);
+    let mut path = vec![z];
+    let mut v = z;
+    while v != a {
+        // The predecessor: the neighbour through which the distance is smallest (it equals
+        // dist[v] exactly, the same sum being formed).
+        let pred = graph
+            .neighbours(v as usize)
+            .iter()
+            .copied()
+            .filter(|&w| dist[w as usize] < dist[v as usize])
+            .min_by(|&x, &y| {
+                let dx = dist[x as usize] + (points[v as usize] - points[x as usize]).length();
+                let dy = dist[y as usize] + (points[v as usize] - points[y as usize]).length();
+                dx.total_cmp(&dy).then(x.cmp(&y))
+            })
+            .expect("a reached vertex other than the source has a nearer neighbour");
+        path.push(pred);
+        v = pred;
+    }
+    path.reverse();
+    path
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -65,5 +98,19 @@ mod tests {
         assert_eq!(far, 3);
         assert_eq!(dist[..4], [1.0, 0.0, 3.0, 8.0]);
         assert!(dist[4].is_infinite());
+    }
+
+    #[test]
+    fn double_sweep_path_is_the_diameter_of_a_tree() {
+        // A path 0-1-2-3-4 with a short branch 2-5: the diameter is the path, end to end.
+        let p: Vec<Point3> = [(0.0, 0.0), (1.0, 0.0), (2.0, 0.0), (3.0, 0.0), (4.0, 0.0), (2.0, 0.5)]
+            .iter()
+            .map(|&(x, y)| Point3::new(x, y, 0.0))
+            .collect();
+        let g = CsrGraph::from_edges(6, &[[0, 1], [1, 2], [2, 3], [3, 4], [2, 5]]).unwrap();
+        let path = double_sweep_path(&g, &p, 5);
+        assert!(path == [0, 1, 2, 3, 4] || path == [4, 3, 2, 1, 0], "{path:?}");
+        let lonely = CsrGraph::from_edges(2, &[]).unwrap();
+        assert_eq!(double_sweep_path(&lonely, &p[..2], 1), vec![1]);
     }
 }

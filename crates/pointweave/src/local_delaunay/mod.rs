@@ -169,7 +169,7 @@ pub fn local_delaunay(
             let mut lens = Vec::new();
             let mut indices = Vec::new();
             let mut shapes = Vec::new();
-            let mut scratch = Scratch::default();
+            let mut scratch = StarBuffers::default();
             let start = c * CHUNK;
             for (i, frame) in frames.iter().enumerate().take(((c + 1) * CHUNK).min(n)).skip(start) {
                 let before = indices.len();
@@ -193,13 +193,28 @@ pub fn local_delaunay(
     Ok(out)
 }
 
+/// Appends the Delaunay neighbourhood of point `i` among `neighbours` (projected with `frame`),
+/// counter-clockwise, to `out` and returns whether its fan is open (`O` on the hull of the
+/// projections, or no triangle at all). One point of [`local_delaunay`], for callers that choose
+/// a point's neighbour set themselves (`boundary::detect`'s second look).
+pub(crate) fn point_star(
+    points: &[Point3],
+    i: usize,
+    neighbours: &[u32],
+    frame: &LocalFrame,
+    scratch: &mut StarBuffers,
+    out: &mut Vec<u32>,
+) -> bool {
+    point_fan(points, i, neighbours, frame, scratch, out) != FanShape::Closed
+}
+
 /// Appends the Delaunay neighbourhood of point `i` to `out` and returns the shape of its fan.
 fn point_fan(
     points: &[Point3],
     i: usize,
     neighbours: &[u32],
     frame: &LocalFrame,
-    scratch: &mut Scratch,
+    scratch: &mut StarBuffers,
     out: &mut Vec<u32>,
 ) -> FanShape {
     let centre = points[i];
@@ -218,7 +233,7 @@ fn point_fan(
 
 /// Buffers reused from point to point.
 #[derive(Default)]
-struct Scratch {
+pub(crate) struct StarBuffers {
     projected: Vec<Projected>,
     star: StarScratch,
 }

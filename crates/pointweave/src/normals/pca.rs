@@ -236,6 +236,14 @@ fn coincident_fallback(eigenvalues: [f64; 3], flag: NormalFlag) -> PointPca {
     PointPca { normal: Vector3::Z, tangent1: Vector3::X, eigenvalues, flag, used: 0 }
 }
 
+/// The PCA normal and tangent frame of point `i` fitted to `neighbours` (one point of
+/// [`pca_normals`], same conventions and fallbacks), for callers that choose a point's neighbour
+/// set themselves (`boundary::detect`'s second look).
+pub(crate) fn point_fit(points: &[Point3], i: usize, neighbours: &[u32]) -> (Vector3, LocalFrame) {
+    let r = point_pca_raw(points, i, neighbours);
+    (r.normal, LocalFrame { tangent1: r.tangent1, tangent2: r.normal.cross(r.tangent1) })
+}
+
 fn point_pca(points: &[Point3], i: usize, neighbours: &[u32]) -> PointPca {
     let mut r = point_pca_raw(points, i, neighbours);
     r.used = neighbours.len() as u32;

@@ -106,6 +106,72 @@ impl KdTree {
         &self.ids
     }
 
+    /// The nearest point to `query` within `max_distance` (inclusive) that `accept` (called with
+    /// the point's original index) takes, or `None`; ties by the smaller index, as every query.
+    /// The cost grows with the number of rejected points nearer than the answer (`accept` does
+    /// not prune the search), so keep `max_distance` tight.
+    ///
+    /// ```
+    /// use pointweave::spatial::KdTree;
+    /// use pointweave::Point3;
+    /// let points: Vec<Point3> = (0..10).map(|i| Point3::new(f64::from(i), 0.0, 0.0)).collect();
+    /// let tree = KdTree::new(&points).unwrap();
+    /// // The nearest point with an odd index, from x = 4.2.
+    /// let hit = tree.nearest_where(Point3::new(4.2, 0.0, 0.0), 10.0, |i| i % 2 == 1).unwrap();
+    /// assert_eq!(hit.index, 5);
+    /// assert!(tree.nearest_where(Point3::ZERO, 0.5, |i| i > 0).is_none());
+    /// ```
+    pub fn nearest_where(
+        &self,
+        query: Point3,
+        max_distance: f64,
+        mut accept: impl FnMut(u32) -> bool,
+    ) -> Option<Neighbour> {
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let mut best: Option<Neighbour> = None;
+        let mut bound = max_distance * max_distance;
+        self.nearest_where_descend(0, query, &mut bound, &mut best, &mut accept);
+        best
+    }
+
+    fn nearest_where_descend(
+        &self,
+        node: usize,
+        q: Point3,
+        bound: &mut f64,
+        best: &mut Option<Neighbour>,
+        accept: &mut impl FnMut(u32) -> bool,
+    ) {
+        let n = &self.nodes[node];
+        if n.left == NONE {
+            for j in n.start as usize..n.end as usize {
+                let d2 = (self.leaf_points[j] - q).length_squared();
+                if d2 > *bound {
+                    continue;
+                }
+                let index = self.ids[j];
+                let better = best.is_none_or(|b| precedes(d2, index, b.distance_squared, b.index));
+                if better && accept(index) {
+                    *best = Some(Neighbour { index, distance_squared: d2 });
+                    *bound = d2;
+                }
+            }
+            return;
+        }
+        let (a, b) = (n.left as usize, n.right as usize);
+        let da = box_distance_squared(q, self.nodes[a].min, self.nodes[a].max);
+        let db = box_distance_squared(q, self.nodes[b].min, self.nodes[b].max);
+        let (first, d_first, second, d_second) = if da <= db { (a, da, b, db) } else { (b, db, a, da) };
+        if d_first <= *bound {
+            self.nearest_where_descend(first, q, bound, best, accept);
+        }
+        if d_second <= *bound {
+            self.nearest_where_descend(second, q, bound, best, accept);
+        }
+    }
+
     /// Appends to `out` every point with squared distance `<= max2`, unsorted.
     fn collect_within(&self, node: usize, q: Point3, max2: f64, exclude: u32, out: &mut Vec<Neighbour>) {
         let n = &self.nodes[node];
