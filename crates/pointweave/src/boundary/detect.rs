@@ -25,6 +25,30 @@
 //! mean spacings on an even sample, so holes wider than about 7 spacings in radius), and
 //! `r > 0.71 R` at `γ = π/2`. Smaller holes are found in part or not at all.
 //! [`hole_radius_bound`] computes the bound.
+//!
+//! **Second look** (ours, Delaunay criterion only; [`second_look`]). Real scans are not even
+//! samples: rows of a laser scan or of a mesh's vertices are much denser along than across, and
+//! sampling density jumps. Both fool a `k`-nearest neighbourhood: all `k` neighbours of a row
+//! point may lie on its own row (a "flat" neighbourhood, opening angle near π), and a point on the
+//! dense side of a jump sees only the dense side. Every candidate (opening angle above the
+//! hysteresis threshold) is therefore measured again on its neighbours plus its reverse
+//! neighbours; a flat neighbourhood (spread ratio below [`MIN_SPREAD`]) is enlarged to `2k`, `4k`,
+//! … [`MAX_GROWTH`]`·k` (refitting the tangent plane when the normals were estimated); and a
+//! remaining gap is probed: the nearest point within [`PROBE_REACH`] reaches, inside a 30° cone
+//! about the gap's bisector and within 45° of the tangent plane, that has the candidate within
+//! [`PROBE_SEEN`] of its own reach, is added and the star recomputed. On an even sample none of
+//! this changes a boundary point (its reverse neighbours lie within the same reach, its half-disc
+//! neighbourhood has spread 0.53, and across a real hole nothing sees it), so the guarantees
+//! above hold unchanged; the figures it changes are in [`SecondLook`].
+//!
+//! **Exposure** ([`exposed`]). Detection flags a band about one to two spacings wide along a
+//! noisy boundary. The loop vertices are the exposed points of that band: those touched by an
+//! empty tangent-plane disc of radius [`EXPOSURE_ALPHA`] (2.5) times their median Delaunay edge,
+//! i.e. the α-shape boundary of the local sample. 2.5 was chosen on the synthetic discs with
+//! and without noise 0.1 × spacing (tests/boundary.rs): at 2.0 second-row points stay (precision
+//! 0.941 on the disc with 4 holes, noise-free), at 3.0 rim points set back between their
+//! neighbours go (recall 0.940 on the plain disc, noise-free); 2.5 gives precision 0.977–0.993 and
+//! recall 0.955–0.986 on all seven discs.
 
 use rayon::prelude::*;
 

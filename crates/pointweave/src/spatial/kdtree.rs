@@ -557,6 +557,24 @@ mod tests {
     }
 
     #[test]
+    fn nearest_where_matches_a_filtered_brute_force_scan() {
+        let pts = lcg_points(3000, 5);
+        let tree = KdTree::new(&pts).unwrap();
+        for (q, reach, modulus) in [(17usize, 0.2, 3u32), (400, 0.05, 7), (2999, 2.0, 1000), (5, 1e-9, 2)] {
+            let accept = |i: u32| i % modulus == 1;
+            let query = pts[q];
+            let expected = pts
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (i as u32, (*p - query).length_squared()))
+                .filter(|&(i, d2)| accept(i) && d2 <= reach * reach)
+                .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+            let got = tree.nearest_where(query, reach, accept).map(|n| (n.index, n.distance_squared));
+            assert_eq!(got, expected, "query {q} reach {reach} modulus {modulus}");
+        }
+    }
+
+    #[test]
     fn identical_points_make_one_leaf() {
         let pts = vec![Point3::splat(2.5); 1000];
         let tree = KdTree::new(&pts).unwrap();
