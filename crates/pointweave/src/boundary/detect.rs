@@ -43,12 +43,15 @@
 //!
 //! **Exposure** ([`exposed`]). Detection flags a band about one to two spacings wide along a
 //! noisy boundary. The loop vertices are the exposed points of that band: those touched by an
-//! empty tangent-plane disc of radius [`EXPOSURE_ALPHA`] (2.5) times their median Delaunay edge,
-//! i.e. the α-shape boundary of the local sample. 2.5 was chosen on the synthetic discs with
-//! and without noise 0.1 × spacing (tests/boundary.rs): at 2.0 second-row points stay (precision
-//! 0.941 on the disc with 4 holes, noise-free), at 3.0 rim points set back between their
-//! neighbours go (recall 0.940 on the plain disc, noise-free); 2.5 gives precision 0.977–0.993 and
-//! recall 0.955–0.986 on all seven discs.
+//! empty tangent-plane disc of radius [`EXPOSURE_ALPHA`] (3.5) times their shortest Delaunay
+//! edge, i.e. the α-shape boundary of the local sample. 3.5 was chosen on the synthetic discs
+//! with and without noise 0.1 × spacing (tests/boundary.rs): at 3.0 second-row points stay
+//! (precision 0.947 on the disc with 4 holes, noise-free), at 4.0 rim points set back between
+//! their neighbours go (recall 0.937 on the plain disc with noise); 3.5 gives precision
+//! 0.962–0.996 and recall 0.961–0.982 on all seven discs. Scaling by the median edge instead
+//! (α 2.5) scores slightly better on these even samples (precision 0.977–0.993) but drops the
+//! rim rows of anisotropic mesh grids (recall 0.844 on CGAL's poly2x² + y² patch, 0.969 now).
+//! Points on a crease of a folded sheet keep their place ([`EXPOSURE_FLATNESS`]).
 
 use rayon::prelude::*;
 
@@ -394,18 +397,25 @@ fn spread(points: &[Point3], i: usize, list: &[u32], frame: &LocalFrame) -> f64 
     }
 }
 
-/// Empty-disc radius, in median star-edge lengths, from which a point counts as exposed
+/// Empty-disc radius, in shortest star-edge lengths, from which a point counts as exposed
 /// ([`exposed`]).
-pub const EXPOSURE_ALPHA: f64 = 2.5;
+pub const EXPOSURE_ALPHA: f64 = 3.5;
+/// A star whose neighbours leave the tangent plane by more than this many median star-edge
+/// lengths is not flat (a crease or fold); [`exposed`] keeps its point.
+pub const EXPOSURE_FLATNESS: f64 = 0.5;
 
 /// Whether point `i` is **exposed** (an α-shape boundary point of its own neighbourhood): in its
-/// tangent plane, some disc of radius at least [`EXPOSURE_ALPHA`] times the median length of its
-/// Delaunay star edges touches it and holds none of its neighbours. The largest such empty disc
-/// is the farthest vertex of its Voronoi cell, i.e. the largest circumradius of its fan triangles,
-/// and unbounded for an open fan. An outermost-row point is exposed (an open fan, or on a hole's
-/// rim a fan triangle across the hole whose circumcircle is about the hole); a point of the
-/// second row is not (its empty discs are about one spacing wide), nor is a rim point set back
-/// by more than about a sixth of a spacing between its two rim neighbours.
+/// tangent plane, some disc of radius at least [`EXPOSURE_ALPHA`] times the length of its
+/// shortest Delaunay star edge touches it and holds none of its neighbours. The largest such
+/// empty disc is the farthest vertex of its Voronoi cell, i.e. the largest circumradius of its
+/// fan triangles, and unbounded for an open fan. An outermost-row point is exposed (an open fan,
+/// or on a hole's rim a fan triangle across the hole whose circumcircle is about the hole); a
+/// point of the second row is not (its empty discs are about one spacing wide), nor is a rim
+/// point set back by more than about a seventh of its shortest edge from the chord of its two rim
+/// neighbours (circumradius `c²/2δ` for neighbours at `c` and set-back `δ`). The shortest edge,
+/// not the median, is the scale so that a rim sampled more densely along than across (a mesh
+/// grid's rows) still counts as exposed; a star that is not flat ([`EXPOSURE_FLATNESS`]: a point
+/// on a crease of a folded sheet, where one tangent plane is wrong) is kept.
 pub(crate) fn exposed(points: &[Point3], frames: &[LocalFrame], d: &DelaunayNeighbourhoods, i: usize) -> bool {
     if d.open[i] {
         return true;
@@ -422,7 +432,14 @@ pub(crate) fn exposed(points: &[Point3], frames: &[LocalFrame], d: &DelaunayNeig
     }
     let mid = lengths.len() / 2;
     let median = *lengths.select_nth_unstable_by(mid, f64::total_cmp).1;
-    let alpha = EXPOSURE_ALPHA * median;
+    let shortest = lengths.iter().copied().fold(f64::INFINITY, f64::min);
+    let normal = f.tangent1.cross(f.tangent2);
+    let off_plane = d.of(i).iter().map(|&j| (points[j as usize] - p).dot(normal).abs()).fold(0.0, f64::max);
+    if off_plane > EXPOSURE_FLATNESS * median {
+        // A crease or a fold: one tangent plane does not describe the star, keep the point.
+        return true;
+    }
+    let alpha = EXPOSURE_ALPHA * shortest;
     d.fan(i).any(|[_, a, b]| {
         let (ax, ay) = project(a);
         let (bx, by) = project(b);
