@@ -7,7 +7,8 @@
 DATA is the folder of ../shared/data/get-data.sh. The models are the DATASETS.md tables "Disc
 topology, one boundary loop" and "Genus 0 with several boundary loops", plus the five more of
 DATA/catalogue.md's classes (a) and (b) (mannequin-devil, lion-head, lion, mech-holes-shark,
-holes): every mesh of the development set with a boundary. For each model:
+holes): every mesh of the development set with a boundary; with --set closed (or all) the closed
+meshes of DATASETS.md, where the right answer is no loop and no chain. For each model:
 
 * The cloud is the mesh's referenced vertices (unreferenced ones are dropped), written as binary
   PLY x y z (estimated normals) or x y z nx ny nz (given: area-weighted vertex normals of the mesh,
@@ -33,6 +34,13 @@ DISC = [
     "plane", "patch-01", "mesh_with_border", "oblong-shuffled", "patch-30", "patch-20", "nefertiti",
 ]
 MULTI = ["ChineseDragon-10kv", "blade", "lion", "mech-holes-shark", "holes", "head", "pig"]
+# DATASETS.md "Closed surfaces of various genus": the right answer is no loop and no chain.
+CLOSED = [
+    "refined_elephant", "bunny00", "armadillo", "diplodocus", "man", "fandisk_large", "bear", "bear_bis", "bull",
+    "homer", "dino", "anchor_dense", "retinal", "knot1", "triceratops", "elephant", "rotor_small", "knot",
+    "blobby-shuffled", "blobby", "bunny", "elk", "ellipe0.003", "hand", "handle", "sphere966", "cube-meshed",
+    "larger_sphere",
+]
 
 
 def read_off(path):
@@ -197,8 +205,11 @@ def evaluate(model, path, mode, args):
         per.append({"len": len(tl), "cover": len(ts & set(idx)) / len(ts),
                     "tau": cyclic_tau(tl, idx), "closed": best["closed"]})
     row["per_loop"] = per
-    row["ok"] = (len(closed) == len(truth_loops) and row["open_chains"] == 0
-                 and row["precision"] >= 0.9 and row["recall"] >= 0.9)
+    if not truth_loops:
+        row["ok"] = not loops
+    else:
+        row["ok"] = (len(closed) == len(truth_loops) and row["open_chains"] == 0
+                     and row["precision"] >= 0.9 and row["recall"] >= 0.9)
     return row
 
 
@@ -209,17 +220,20 @@ def main():
     ap.add_argument("--work", default="/tmp/pw-boundary-real")
     ap.add_argument("--normals", choices=["given", "estimated", "both"], default="both")
     ap.add_argument("--models", default=None)
+    ap.add_argument("--set", choices=["boundary", "closed", "all"], default="boundary",
+                    help="the meshes with boundary (default), the closed ones, or both")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
-    models = args.models.split(",") if args.models else DISC + MULTI
+    default = {"boundary": DISC + MULTI, "closed": CLOSED, "all": DISC + MULTI + CLOSED}[args.set]
+    models = args.models.split(",") if args.models else default
     modes = ["estimated", "given"] if args.normals == "both" else [args.normals]
     rows = []
     print("| model | V | normals | true loops | closed found | open | precision | recall | "
           "min cover | min tau | s |")
     print("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for m in models:
-        path = os.path.join(args.data, "cgal/data/meshes/%s.off" % m)
+        path = os.path.join(args.data, "bunny/bunny.off" if m == "bunny" else "cgal/data/meshes/%s.off" % m)
         for mode in modes:
             r = evaluate(m, path, mode, args)
             rows.append(r)
@@ -238,7 +252,7 @@ def main():
         with open(args.json, "w") as f:
             json.dump(rows, f, indent=1)
     ok = sum(r.get("ok", False) for r in rows)
-    print("\n%d of %d runs meet loop count and P/R >= 0.9" % (ok, len(rows)))
+    print("\n%d of %d runs meet loop count and P/R >= 0.9 (closed meshes: no loop, no chain)" % (ok, len(rows)))
 
 
 if __name__ == "__main__":

@@ -282,3 +282,45 @@ fn given_normals_are_used_and_orient_the_loops() {
         assert_eq!(area > 0.0, l.kind == LoopKind::Outer, "{:?} with signed area {area}", l.kind);
     }
 }
+
+/// The vertices of a committed mesh (testdata/) and the mesh's own boundary loops.
+fn mesh_cloud(name: &str) -> (Vec<Point3>, Vec<pointweave::Polyline>) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata").join(name);
+    let data = pointweave::io::read(&path).unwrap();
+    let mesh = pointweave::TriMesh { vertices: data.cloud.positions.clone(), triangles: data.triangles };
+    let truth = pointweave::mesh::boundary_loops(&mesh).unwrap();
+    (data.cloud.positions, truth)
+}
+
+/// Real meshes with one boundary (CGAL demo data, testdata/README.md): the cloud of their
+/// vertices gives one closed outer loop whose points match the mesh's boundary vertices
+/// (precision and recall at least 0.9, the bar for real models) in the mesh's cyclic
+/// order (Kendall tau at least 0.98 on the shared points).
+#[test]
+fn vertices_of_real_meshes_give_the_mesh_boundary() {
+    for name in ["patch-20.off", "mesh_with_border.off"] {
+        let (points, truth) = mesh_cloud(name);
+        assert_eq!(truth.len(), 1, "{name}: the mesh has one boundary loop");
+        let r = boundary_loops(&points, None, &BoundaryParams::default(), &NoProgress).unwrap();
+        assert_eq!(r.loops.len(), 1, "{name}: {} loops", r.loops.len());
+        let l = &r.loops[0];
+        assert!(l.closed && l.kind == LoopKind::Outer, "{name}: {:?} {:?}", l.closed, l.kind);
+        let mut is_true = vec![false; points.len()];
+        for &i in &truth[0].indices {
+            is_true[i as usize] = true;
+        }
+        let hits = r.boundary_points.iter().filter(|&&i| is_true[i as usize]).count();
+        let precision = hits as f64 / r.boundary_points.len() as f64;
+        let recall = hits as f64 / truth[0].indices.len() as f64;
+        // Cyclic order on the shared points.
+        let mut position = vec![u32::MAX; points.len()];
+        for (rank, &i) in truth[0].indices.iter().filter(|i| l.indices.contains(i)).enumerate() {
+            position[i as usize] = rank as u32;
+        }
+        let ranks: Vec<u32> = l.indices.iter().map(|&i| position[i as usize]).filter(|&p| p != u32::MAX).collect();
+        let tau = cyclic_kendall_tau(&ranks);
+        println!("{name}: {} points, precision {precision:.3} recall {recall:.3} tau {tau:.3}", points.len());
+        assert!(precision >= 0.9 && recall >= 0.9, "{name}: precision {precision:.3} recall {recall:.3}");
+        assert!(tau >= 0.98, "{name}: tau {tau}");
+    }
+}
