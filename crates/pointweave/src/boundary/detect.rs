@@ -26,7 +26,7 @@
 //! `r > 0.71 R` at `γ = π/2`. Smaller holes are found in part or not at all.
 //! [`hole_radius_bound`] computes the bound.
 //!
-//! **Second look** (ours, Delaunay criterion only; [`second_look`]). Real scans are not even
+//! **Second look** (ours, Delaunay criterion only; `second_look`). Real scans are not even
 //! samples: rows of a laser scan or of a mesh's vertices are much denser along than across, and
 //! sampling density jumps. Both fool a `k`-nearest neighbourhood: all `k` neighbours of a row
 //! point may lie on its own row (a "flat" neighbourhood, opening angle near π), and a point on the
@@ -41,7 +41,7 @@
 //! neighbourhood has spread 0.53, and across a real hole nothing sees it), so the guarantees
 //! above hold unchanged; the figures it changes are in [`SecondLook`].
 //!
-//! **Exposure** ([`exposed`]). Detection flags a band about one to two spacings wide along a
+//! **Exposure** (`exposed`). Detection flags a band about one to two spacings wide along a
 //! noisy boundary. The loop vertices are the exposed points of that band: those touched by an
 //! empty tangent-plane disc of radius [`EXPOSURE_ALPHA`] (3.5) times their shortest Delaunay
 //! edge, i.e. the α-shape boundary of the local sample. 3.5 was chosen on the synthetic discs
@@ -191,7 +191,7 @@ const PROBE_COS2: f64 = 0.75;
 /// Probes per candidate at most (each adds one point to its neighbourhood).
 const MAX_PROBES: usize = 4;
 
-/// What [`second_look`] did.
+/// What `second_look` did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct SecondLook {
     /// Candidates looked at again (opening angle above the hysteresis threshold).
@@ -398,10 +398,10 @@ fn spread(points: &[Point3], i: usize, list: &[u32], frame: &LocalFrame) -> f64 
 }
 
 /// Empty-disc radius, in shortest star-edge lengths, from which a point counts as exposed
-/// ([`exposed`]).
+/// (`exposed`).
 pub const EXPOSURE_ALPHA: f64 = 3.5;
 /// A star whose neighbours leave the tangent plane by more than this many median star-edge
-/// lengths is not flat (a crease or fold); [`exposed`] keeps its point.
+/// lengths is not flat (a crease or fold); `exposed` keeps its point.
 pub const EXPOSURE_FLATNESS: f64 = 0.5;
 
 /// Whether point `i` is **exposed** (an α-shape boundary point of its own neighbourhood): in its

@@ -165,7 +165,7 @@ pub struct BoundaryResult {
     pub median_reach: f64,
     /// Smallest hole radius guaranteed to be found at the median reach ([`hole_radius_bound`]).
     pub guaranteed_hole_radius: f64,
-    /// What the detection's second look did ([`detect::second_look`]).
+    /// What the detection's second look did (`detect::second_look`).
     pub second_look: detect::SecondLook,
     /// Counts of the graph stages.
     pub graph: loops::GraphCounts,
