@@ -55,7 +55,7 @@
 
 use rayon::prelude::*;
 
-use crate::local_delaunay::{point_star, DelaunayNeighbourhoods, StarBuffers};
+use crate::local_delaunay::{point_fan, DelaunayNeighbourhoods, StarBuffers};
 use crate::neighbourhood::Neighbourhoods;
 use crate::normals::pca::point_fit;
 use crate::normals::LocalFrame;
@@ -336,7 +336,7 @@ fn star_gap(
     dirs: &mut Vec<f64>,
 ) -> Gap {
     star.clear();
-    point_star(points, i, list, frame, buffers, star);
+    point_fan(points, i, list, frame, buffers, star);
     let p = points[i];
     dirs.clear();
     dirs.extend(star.iter().filter_map(|&j| {

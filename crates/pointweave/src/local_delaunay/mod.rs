@@ -194,22 +194,10 @@ pub fn local_delaunay(
 }
 
 /// Appends the Delaunay neighbourhood of point `i` among `neighbours` (projected with `frame`),
-/// counter-clockwise, to `out` and returns whether its fan is open (`O` on the hull of the
-/// projections, or no triangle at all). One point of [`local_delaunay`], for callers that choose
-/// a point's neighbour set themselves (`boundary::detect`'s second look).
-pub(crate) fn point_star(
-    points: &[Point3],
-    i: usize,
-    neighbours: &[u32],
-    frame: &LocalFrame,
-    scratch: &mut StarBuffers,
-    out: &mut Vec<u32>,
-) -> bool {
-    point_fan(points, i, neighbours, frame, scratch, out) != FanShape::Closed
-}
-
-/// Appends the Delaunay neighbourhood of point `i` to `out` and returns the shape of its fan.
-fn point_fan(
+/// counter-clockwise, to `out` and returns the shape of its fan. One point of
+/// [`local_delaunay`], also for callers that choose a point's neighbour set themselves
+/// (`boundary::detect`'s second look).
+pub(crate) fn point_fan(
     points: &[Point3],
     i: usize,
     neighbours: &[u32],
