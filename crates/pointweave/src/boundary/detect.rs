@@ -31,7 +31,9 @@
 //! sampling density jumps. Both fool a `k`-nearest neighbourhood: all `k` neighbours of a row
 //! point may lie on its own row (a "flat" neighbourhood, opening angle near π), and a point on the
 //! dense side of a jump sees only the dense side. Every candidate (opening angle above the
-//! hysteresis threshold) is therefore measured again on its neighbours plus its reverse
+//! hysteresis threshold) is therefore measured again, in a tangent plane refitted on its 10
+//! nearest neighbours when the normals were estimated (the 16-point plane tilts across thin
+//! parts and steep flanks of coarse meshes), on its neighbours plus its reverse
 //! neighbours; a flat neighbourhood (spread ratio below [`MIN_SPREAD`]) is enlarged to `2k`, `4k`,
 //! … [`MAX_GROWTH`]`·k` (refitting the tangent plane when the normals were estimated); and a
 //! remaining gap is probed: the nearest point within [`PROBE_REACH`] reaches, inside a 30° cone
@@ -190,6 +192,14 @@ pub const PROBE_SEEN: f64 = 1.5;
 const PROBE_COS2: f64 = 0.75;
 /// Probes per candidate at most (each adds one point to its neighbourhood).
 const MAX_PROBES: usize = 4;
+/// With estimated normals, a candidate's tangent plane is refitted on its this many nearest
+/// neighbours: the `k`-point fit of the normals (k = 16, chosen so that orientation propagates
+/// well) reaches across thin parts and steep flanks of coarse meshes and tilts there, which makes
+/// interior points look open. Measured on the vertex clouds of the 49 development-set meshes
+/// (benches/eval_boundary_real.py --set all, estimated normals): 26 meet their targets with the
+/// 16-point plane, 26 / 27 / 28 / 27 with 6 / 8 / 10 / 12 points; the synthetic discs of
+/// tests/boundary.rs score the same with all of them.
+const CANDIDATE_FIT: usize = 10;
 
 /// What `second_look` did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
@@ -213,7 +223,8 @@ pub struct SecondLook {
 /// side), and, when those neighbours are **flat** (spread ratio below [`MIN_SPREAD`]: the
 /// point's own row of an anisotropic sample), on the `2k`, `4k`, … up to [`MAX_GROWTH`]`·k`
 /// nearest until they are not (with a PCA frame of the enlarged set when `refit`, i.e. the
-/// normals were estimated). `angles` are updated in place.
+/// normals were estimated; otherwise, when `refit`, a frame of the [`CANDIDATE_FIT`] nearest).
+/// `angles` are updated in place.
 ///
 /// On an even sample a boundary point's reverse neighbours lie within about the same reach `R`
 /// and its neighbourhood is a half disc (spread 0.53), so the hole bound of the module docs is
@@ -250,6 +261,10 @@ pub(crate) fn second_look(
             |(list, found, buffers, star, dirs), &i| {
                 let iu = i as usize;
                 let mut frame = frames[iu];
+                let row = nb.of(iu);
+                if refit && row.len() > CANDIDATE_FIT {
+                    frame = point_fit(points, iu, &row[..CANDIDATE_FIT]).1;
+                }
                 list.clear();
                 list.extend_from_slice(nb.of(iu));
                 let mut enlarged = false;
