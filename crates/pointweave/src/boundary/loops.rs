@@ -31,6 +31,10 @@
 //! 7. **Band thinning** (ours): a vertex `v` that lies more than `0.13 |uw|` beyond the segment of
 //!    its loop neighbours towards the surface (towards the centroid of its non-boundary
 //!    neighbours) belongs to the inner row of a band and is dropped, pass after pass.
+//! 8. **Cutting jumps** (ours, after the exposure filter of `boundary::detect`): an open chain is
+//!    cut where a step is longer than [`LoopParams::close_factor`] times its median step (two
+//!    pieces of detected points that share a graph component, joined across the surface);
+//!    pieces below [`LoopParams::min_points`] are left out and counted.
 //!
 //! Components with fewer than [`LoopParams::min_points`] points are left out as noise (reported
 //! as a count, never silently).
@@ -111,6 +115,9 @@ pub struct GraphCounts {
     pub pruned_edges: usize,
     /// Loop vertices dropped as not exposed (`detect::exposed`, Delaunay criterion only).
     pub unexposed: usize,
+    /// Places where an open chain was cut because it jumped (a step longer than
+    /// [`LoopParams::close_factor`] median steps).
+    pub chain_cuts: usize,
 }
 
 /// The loops of the boundary points `b` (positions) with normals `nb` (any sign), where `cloud`
@@ -329,6 +336,53 @@ fn component_loop(
     Some((RawLoop { left_out: m - vertices.len(), vertices, closed, method, non_edges }, pruned))
 }
 
+/// Cuts every open chain where a step is longer than `close_factor` times its median step (the
+/// scale at which chain ends are joined): such a step jumps across the surface between two
+/// pieces that happen to share a graph component, and a chain that jumps is not a boundary
+/// curve. Pieces with fewer than `min_points` vertices are left out. Returns the loops and
+/// chains, the number of cuts and the number of pieces left out.
+pub(crate) fn split_jumps(
+    raw: Vec<RawLoop>,
+    b: &[Point3],
+    close_factor: f64,
+    min_points: usize,
+) -> (Vec<RawLoop>, usize, usize) {
+    let (mut out, mut cuts, mut dropped) = (Vec::with_capacity(raw.len()), 0, 0);
+    for r in raw {
+        if r.closed || r.vertices.len() < 4 {
+            out.push(r);
+            continue;
+        }
+        let step = |i: usize| b[r.vertices[i] as usize].distance(b[r.vertices[i + 1] as usize]);
+        let mut steps: Vec<f64> = (0..r.vertices.len() - 1).map(step).collect();
+        let mid = steps.len() / 2;
+        let limit = close_factor * *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
+        let mut start = 0;
+        let mut pieces = Vec::new();
+        for i in 0..r.vertices.len() - 1 {
+            if step(i) > limit {
+                pieces.push(r.vertices[start..=i].to_vec());
+                start = i + 1;
+            }
+        }
+        if pieces.is_empty() {
+            out.push(r);
+            continue;
+        }
+        pieces.push(r.vertices[start..].to_vec());
+        cuts += pieces.len() - 1;
+        for vertices in pieces {
+            if vertices.len() < min_points {
+                dropped += 1;
+                continue;
+            }
+            let left_out = r.left_out;
+            out.push(RawLoop { vertices, closed: false, method: r.method, left_out, non_edges: 0 });
+        }
+    }
+    (out, cuts, dropped)
+}
+
 /// Steps of `order` (cyclic when `closed`) that are not edges of `g`.
 fn steps_off_graph(g: &CsrGraph, order: &[u32], closed: bool) -> usize {
     let n = order.len();
@@ -490,5 +544,37 @@ impl Thinning<'_> {
             vertices = vertices.into_iter().zip(keep).filter(|(_, k)| *k).map(|(v, _)| v).collect();
         }
         vertices
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn chain(vertices: Vec<u32>, closed: bool) -> RawLoop {
+        RawLoop { vertices, closed, method: LoopMethod::OpenChain, left_out: 0, non_edges: 0 }
+    }
+
+    #[test]
+    fn open_chains_are_cut_where_they_jump() {
+        // 0..10 one apart, then a jump of 20, then 10..13 one apart again.
+        let b: Vec<Point3> =
+            (0..14).map(|i| Point3::new(if i < 10 { i as f64 } else { 19.0 + i as f64 }, 0.0, 0.0)).collect();
+        let all: Vec<u32> = (0..14).collect();
+        let (out, cuts, dropped) = split_jumps(vec![chain(all.clone(), false)], &b, 5.0, 3);
+        assert_eq!((cuts, dropped), (1, 0));
+        assert_eq!(
+            out.iter().map(|r| r.vertices.clone()).collect::<Vec<_>>(),
+            vec![(0..10).collect::<Vec<u32>>(), (10..14).collect()]
+        );
+        assert!(out.iter().all(|r| !r.closed));
+        // A piece below min_points is left out and counted.
+        let (out, cuts, dropped) = split_jumps(vec![chain(all.clone(), false)], &b, 5.0, 5);
+        assert_eq!((out.len(), cuts, dropped), (1, 1, 1));
+        // Closed loops and chains without a jump are kept as they are.
+        let even: Vec<u32> = (0..10).collect();
+        let input = vec![chain(all, true), chain(even, false)];
+        let (out, cuts, dropped) = split_jumps(input.clone(), &b, 5.0, 3);
+        assert_eq!((out, cuts, dropped), (input, 0, 0));
     }
 }

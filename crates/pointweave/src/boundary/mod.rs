@@ -309,6 +309,9 @@ pub fn boundary_loops(
             keep
         });
     }
+    let (raw, cuts, dropped) = loops::split_jumps(raw, &b, params.loops.close_factor, params.loops.min_points.max(3));
+    graph.chain_cuts = cuts;
+    graph.small_components += dropped;
     lap("loops");
     let mut result_loops = finish_loops(points, &n, nb, &is_boundary, &boundary_points, raw);
     sort_loops(&mut result_loops);
