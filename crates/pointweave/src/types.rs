@@ -29,7 +29,7 @@ pub struct PointCloud {
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("point cloud attribute `{attribute}` has {found} entries but there are {expected} points")]
 pub struct AttributeLengthError {
-    /// Name of the attribute (`"normals"` or `"colors"`).
+    /// Name of the attribute (`"normals"`, `"colors"` or, for a dataset, `"texcoords"`).
     pub attribute: &'static str,
     /// Number of points.
     pub expected: usize,

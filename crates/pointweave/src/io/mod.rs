@@ -104,6 +104,79 @@ impl Dataset {
     pub fn from_cloud(cloud: PointCloud) -> Self {
         Self { cloud, ..Self::default() }
     }
+
+    /// Checks what every reader promises of its result: attributes with one entry per point
+    /// (normals, colours, texture coordinates), finite positions, triangle, edge and polyline
+    /// indices below the number of points, and polylines of at least two points.
+    ///
+    /// # Errors
+    /// The first problem found, as a [`DatasetError`] naming the point or element.
+    pub fn validate(&self) -> Result<(), DatasetError> {
+        self.cloud.validate()?;
+        let n = self.cloud.len();
+        if let Some(t) = &self.texcoords {
+            if t.len() != n {
+                return Err(
+                    crate::types::AttributeLengthError { attribute: "texcoords", expected: n, found: t.len() }.into()
+                );
+            }
+        }
+        if let Some(point) = self.cloud.first_non_finite() {
+            return Err(DatasetError::NonFinite { point });
+        }
+        let check = |what: &'static str, item: usize, indices: &[u32]| match indices.iter().find(|&&i| i as usize >= n)
+        {
+            Some(&index) => Err(DatasetError::IndexOutOfRange { what, item, index, points: n }),
+            None => Ok(()),
+        };
+        for (item, t) in self.triangles.iter().enumerate() {
+            check("triangle", item, t)?;
+        }
+        for (item, e) in self.edges.iter().enumerate() {
+            check("edge", item, e)?;
+        }
+        for (item, l) in self.polylines.iter().enumerate() {
+            check("polyline", item, &l.indices)?;
+            if l.indices.len() < 2 {
+                return Err(DatasetError::ShortPolyline { item, points: l.indices.len() });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What [`Dataset::validate`] found wrong.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum DatasetError {
+    /// An attribute with the wrong number of entries.
+    #[error(transparent)]
+    AttributeLength(#[from] crate::types::AttributeLengthError),
+    /// A point with a NaN or infinite coordinate.
+    #[error("point {point} has a non-finite coordinate")]
+    NonFinite {
+        /// The point.
+        point: usize,
+    },
+    /// An element that refers to a point past the end.
+    #[error("{what} {item} refers to point {index}, but there are {points} points")]
+    IndexOutOfRange {
+        /// `"triangle"`, `"edge"` or `"polyline"`.
+        what: &'static str,
+        /// The element's position in its list.
+        item: usize,
+        /// The offending index.
+        index: u32,
+        /// Number of points.
+        points: usize,
+    },
+    /// A polyline with fewer than two points.
+    #[error("polyline {item} has {points} point(s); at least 2 are needed")]
+    ShortPolyline {
+        /// The polyline's position in the list.
+        item: usize,
+        /// Its number of points.
+        points: usize,
+    },
 }
 
 /// Integer storage of coordinates: `coordinate = offset + scale * integer`, per axis.
@@ -244,4 +317,40 @@ pub(crate) fn non_finite_vertex(
         location,
         format!("vertex {index} has a non-finite coordinate ({}, {}, {})", p.x, p.y, p.z),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::types::Point3;
+
+    #[test]
+    fn dataset_validate_names_the_first_problem() {
+        let mut d = Dataset::from_cloud(PointCloud::from_positions(vec![Point3::ZERO, Point3::X, Point3::Y]));
+        d.triangles.push([0, 1, 2]);
+        d.edges.push([0, 2]);
+        d.polylines.push(Polyline { indices: vec![0, 1], closed: false });
+        assert_eq!(d.validate(), Ok(()));
+        let mut bad = d.clone();
+        bad.triangles.push([0, 1, 3]);
+        assert_eq!(
+            bad.validate(),
+            Err(DatasetError::IndexOutOfRange { what: "triangle", item: 1, index: 3, points: 3 })
+        );
+        let mut bad = d.clone();
+        bad.edges[0] = [7, 0];
+        assert_eq!(bad.validate(), Err(DatasetError::IndexOutOfRange { what: "edge", item: 0, index: 7, points: 3 }));
+        let mut bad = d.clone();
+        bad.polylines.push(Polyline { indices: vec![2], closed: true });
+        assert_eq!(bad.validate(), Err(DatasetError::ShortPolyline { item: 1, points: 1 }));
+        let mut bad = d.clone();
+        bad.cloud.positions[1].z = f64::NAN;
+        assert_eq!(bad.validate(), Err(DatasetError::NonFinite { point: 1 }));
+        let mut bad = d.clone();
+        bad.texcoords = Some(vec![[0.0, 0.0]]);
+        assert!(matches!(bad.validate(), Err(DatasetError::AttributeLength(e)) if e.attribute == "texcoords"));
+        let mut bad = d;
+        bad.cloud.normals = Some(vec![]);
+        assert!(matches!(bad.validate(), Err(DatasetError::AttributeLength(e)) if e.attribute == "normals"));
+    }
 }
