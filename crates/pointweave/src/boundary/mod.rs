@@ -132,7 +132,8 @@ pub struct BoundaryLoop {
     pub method: LoopMethod,
     /// Points of its graph component left out of the loop (band points, spurs).
     pub left_out: usize,
-    /// Steps between consecutive indices that are not edges of the boundary graph.
+    /// Steps between consecutive indices that are not edges of the boundary graph (counted before
+    /// the last vertex filters, so an estimate; at most the number of steps).
     pub non_edges: usize,
     /// Crossing pairs of edges in the projection onto the loop's plane (0 for a simple loop).
     pub crossings: usize,
@@ -391,7 +392,10 @@ fn finish_loops(
             let basis = classify::plane_basis(indices.iter().map(|&i| points[i as usize]));
             let poly: Vec<[f64; 2]> = indices.iter().map(|&i| classify::project(points[i as usize], &basis)).collect();
             let crossings = if r.closed { classify::crossings(&poly) } else { 0 };
-            let mut confidence = side_agreement * (1.0 - r.non_edges as f64 / steps.max(1) as f64);
+            // Counted on the loop before thinning and the exposure filter, which drop vertices:
+            // at most the final loop's steps (a fuzz finding had 10 of 9).
+            let non_edges = r.non_edges.min(steps);
+            let mut confidence = side_agreement * (1.0 - non_edges as f64 / steps.max(1) as f64);
             if crossings > 0 {
                 confidence *= 0.5;
             }
@@ -405,7 +409,7 @@ fn finish_loops(
                 length,
                 method: r.method,
                 left_out: r.left_out,
-                non_edges: r.non_edges,
+                non_edges,
                 crossings,
                 side_agreement,
                 confidence,

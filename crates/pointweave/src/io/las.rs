@@ -207,7 +207,8 @@ fn precheck(path: &Path, file: &mut std::fs::File) -> Result<RawLayout, IoError>
 /// # Errors
 /// [`IoError::Os`] when the file cannot be opened; [`IoError::Malformed`] for an empty file,
 /// an invalid header, a body shorter than the header's point count (naming the first missing
-/// point and its byte offset), or corrupt compressed data (naming the chunk's first point).
+/// point and its byte offset), corrupt compressed data (naming the chunk's first point), or a
+/// point whose coordinates come out NaN or infinite from the header's scale and offset.
 pub fn read(path: &Path) -> Result<Dataset, IoError> {
     let mut file = std::fs::File::open(path).map_err(|e| IoError::os(path, e))?;
     let layout = precheck(path, &mut file)?;
@@ -260,7 +261,14 @@ fn decode(path: &Path, file: std::fs::File, layout: &RawLayout) -> Result<Datase
             ));
         }
         for ((x, y), z) in chunk.x_raw().zip(chunk.y_raw()).zip(chunk.z_raw()) {
-            positions.push(Point3::new(decoders[0].decode(x), decoders[1].decode(y), decoders[2].decode(z)));
+            let p = Point3::new(decoders[0].decode(x), decoders[1].decode(y), decoders[2].decode(z));
+            if !p.is_finite() {
+                // A scale or offset of the header that is NaN, infinite or so large that
+                // offset + scale * integer overflows.
+                let index = positions.len();
+                return Err(super::non_finite_vertex(path, format!("point {index}"), index, p));
+            }
+            positions.push(p);
         }
         if let Some(rgb) = chunk.rgb() {
             colors16.extend(rgb.map(|(r, g, b)| [r, g, b]));

@@ -1,0 +1,3 @@
+#![no_main]
+//! The LAZ reader on arbitrary bytes (fuzz/README.md).
+libfuzzer_sys::fuzz_target!(|data: &[u8]| pointweave_fuzz::read_as("laz", data));
