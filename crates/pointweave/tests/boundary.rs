@@ -324,3 +324,56 @@ fn vertices_of_real_meshes_give_the_mesh_boundary() {
         assert!(tau >= 0.98, "{name}: tau {tau}");
     }
 }
+
+/// Degenerate clouds (issue 9's table, boundary column): each gives a valid result or a named
+/// error, never a panic. Printed as a table with `--nocapture`.
+#[test]
+fn degenerate_clouds_give_a_result_or_a_named_error() {
+    use pointweave::boundary::BoundaryError;
+    let disc = shapes::disc_height_field(2000, 3).points;
+    let mut duplicated = disc.clone();
+    duplicated.extend(disc.iter().step_by(10).copied());
+    let mut clusters = disc.clone();
+    clusters.extend(disc.iter().map(|p| *p + Point3::new(1e4, 0.0, 0.0)));
+    let scaled = |s: f64, o: f64| disc.iter().map(|p| *p * s + Point3::splat(o)).collect::<Vec<_>>();
+    let cases: Vec<(&str, Vec<Point3>)> = vec![
+        ("0 points", vec![]),
+        ("1 point", vec![Point3::ZERO]),
+        ("2 points", vec![Point3::ZERO, Point3::X]),
+        ("3 points", vec![Point3::ZERO, Point3::X, Point3::Y]),
+        ("all identical", vec![Point3::splat(1.5); 500]),
+        ("collinear", (0..500).map(|i| Point3::new(i as f64, 2.0 * i as f64, 0.0)).collect()),
+        ("10% exact duplicates", duplicated),
+        ("two far-apart clusters", clusters),
+        ("scale 1e-9", scaled(1e-9, 0.0)),
+        ("scale 1e9", scaled(1e9, 0.0)),
+        ("UTM-like offset", scaled(1.0, 5e6)),
+        ("NaN mixed in", {
+            let mut d = disc.clone();
+            d[7].x = f64::NAN;
+            d
+        }),
+        ("k larger than n", disc[..10].to_vec()),
+    ];
+    for (name, pts) in cases {
+        let outcome = match boundary_loops(&pts, None, &BoundaryParams::default(), &NoProgress) {
+            Ok(r) => {
+                let n = pts.len() as u32;
+                assert!(r.boundary_points.iter().all(|&i| i < n), "{name}");
+                for l in &r.loops {
+                    assert!(l.indices.iter().all(|&i| i < n) && (0.0..=1.0).contains(&l.confidence), "{name}");
+                }
+                format!("ok: {} loops, {} boundary points", r.loops.len(), r.boundary_points.len())
+            }
+            Err(e) => {
+                let message = e.to_string();
+                assert!(!message.is_empty(), "{name}");
+                if name == "NaN mixed in" {
+                    assert_eq!(e, BoundaryError::NonFinite { point: 7 });
+                }
+                format!("error: {message}")
+            }
+        };
+        println!("| {name} | {outcome} |");
+    }
+}
