@@ -53,3 +53,14 @@ fn laz_without_laszip_items_is_an_error_not_a_crash() {
     let err = pointweave::io::read(&path).unwrap_err().to_string();
     assert!(err.contains("laz-no-laszip-items.laz") && err.contains("corrupt"), "{err}");
 }
+
+/// boundary_loops: a chain through coincident points panicked in graph::double_sweep_path (no
+/// neighbour with a strictly smaller distance across a zero-length edge); the path now follows
+/// Dijkstra's predecessors.
+#[test]
+fn boundary_chain_through_coincident_points_does_not_panic() {
+    let pts = points(&std::fs::read(asset("boundary-coincident-chain.f32")).unwrap());
+    if let Ok(r) = boundary_loops(&pts, None, &BoundaryParams::default(), &NoProgress) {
+        assert!(r.loops.iter().all(|l| l.indices.iter().all(|&i| (i as usize) < pts.len())));
+    }
+}

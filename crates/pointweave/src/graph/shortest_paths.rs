@@ -30,7 +30,15 @@ impl Ord for Item {
 /// # Panics
 /// If `source` or an edge endpoint is not a point index (a caller bug).
 pub fn farthest_vertex(graph: &CsrGraph, points: &[Point3], source: u32) -> (u32, Vec<f64>) {
+    let (far, dist, _) = sweep(graph, points, source);
+    (far, dist)
+}
+
+/// Dijkstra from `source`: the farthest reached vertex, the distances and each reached vertex's
+/// predecessor on its shortest path (`u32::MAX` for the source and unreached vertices).
+fn sweep(graph: &CsrGraph, points: &[Point3], source: u32) -> (u32, Vec<f64>, Vec<u32>) {
     let mut dist = vec![f64::INFINITY; graph.len()];
+    let mut pred = vec![u32::MAX; graph.len()];
     let mut heap = BinaryHeap::new();
     dist[source as usize] = 0.0;
     heap.push(Item(0.0, source));
@@ -42,6 +50,7 @@ pub fn farthest_vertex(graph: &CsrGraph, points: &[Point3], source: u32) -> (u32
             let nd = d + (points[v as usize] - points[w as usize]).length();
             if nd < dist[w as usize] {
                 dist[w as usize] = nd;
+                pred[w as usize] = v;
                 heap.push(Item(nd, w));
             }
         }
@@ -50,37 +59,25 @@ pub fn farthest_vertex(graph: &CsrGraph, points: &[Point3], source: u32) -> (u32
         .filter(|&v| dist[v as usize].is_finite())
         .max_by(|&a, &b| dist[a as usize].total_cmp(&dist[b as usize]).then(b.cmp(&a)))
         .unwrap_or(source);
-    (far, dist)
+    (far, dist, pred)
 }
 
 /// A longest shortest path of the component of `start` by the double sweep: `a` farthest from
 /// `start`, `z` farthest from `a`, and the vertices of a shortest path from `a` to `z`, in order
 /// (a single vertex when the component has no edge). On a tree this is the exact diameter path
-/// (the chains of boundary points of `boundary::loops`).
+/// (the chains of boundary points of `boundary::loops`). Coincident points (zero-length edges)
+/// are fine: the path follows the predecessors Dijkstra recorded.
 ///
 /// # Panics
 /// As [`farthest_vertex`].
 pub fn double_sweep_path(graph: &CsrGraph, points: &[Point3], start: u32) -> Vec<u32> {
     let (a, _) = farthest_vertex(graph, points, start);
-    let (z, dist) = farthest_vertex(graph, points, a);
+    let (z, _, pred) = sweep(graph, points, a);
     let mut path = vec![z];
     let mut v = z;
     while v != a {
-        // The predecessor: the neighbour through which the distance is smallest (it equals
-        // dist[v] exactly, the same sum being formed).
-        let pred = graph
-            .neighbours(v as usize)
-            .iter()
-            .copied()
-            .filter(|&w| dist[w as usize] < dist[v as usize])
-            .min_by(|&x, &y| {
-                let dx = dist[x as usize] + (points[v as usize] - points[x as usize]).length();
-                let dy = dist[y as usize] + (points[v as usize] - points[y as usize]).length();
-                dx.total_cmp(&dy).then(x.cmp(&y))
-            })
-            .expect("a reached vertex other than the source has a nearer neighbour");
-        path.push(pred);
-        v = pred;
+        v = pred[v as usize];
+        path.push(v);
     }
     path.reverse();
     path
@@ -112,5 +109,15 @@ mod tests {
         assert!(path == [0, 1, 2, 3, 4] || path == [4, 3, 2, 1, 0], "{path:?}");
         let lonely = CsrGraph::from_edges(2, &[]).unwrap();
         assert_eq!(double_sweep_path(&lonely, &p[..2], 1), vec![1]);
+    }
+
+    #[test]
+    fn double_sweep_path_through_coincident_points() {
+        // 0-1-2-3 with points 1 and 2 at the same place (a fuzz finding: the predecessor search
+        // by strictly smaller distance found none across the zero-length edge).
+        let p: Vec<Point3> = [0.0, 1.0, 1.0, 2.0].iter().map(|&x| Point3::new(x, 0.0, 0.0)).collect();
+        let g = CsrGraph::from_edges(4, &[[0, 1], [1, 2], [2, 3]]).unwrap();
+        let path = double_sweep_path(&g, &p, 1);
+        assert!(path == vec![0, 1, 2, 3] || path == vec![3, 2, 1, 0], "{path:?}");
     }
 }
