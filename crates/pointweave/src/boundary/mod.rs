@@ -79,7 +79,7 @@ pub enum BoundaryError {
         point: usize,
     },
     /// Too few points for the neighbourhoods.
-    #[error("boundary detection with k = {k} needs more than {k} points, got {points}")]
+    #[error("boundary detection with k = {k} needs more than {k} points, got {points} (a smaller --k needs fewer; at least 4 points are needed with k = 3)")]
     TooFewPoints {
         /// Number of points.
         points: usize,
