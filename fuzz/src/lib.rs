@@ -46,14 +46,8 @@ fn check(d: &Dataset) {
     }
 }
 
-/// Up to `max` points from `data`, 12 bytes each (three little-endian `f32`s); non-finite
-/// coordinates are kept (the stages must refuse them cleanly).
+/// Up to `max` points from `data` (`pointweave_testkit::shapes::points_from_f32_le`, the
+/// encoding the regression tests decode too).
 pub fn points(data: &[u8], max: usize) -> Vec<Point3> {
-    data.chunks_exact(12)
-        .take(max)
-        .map(|c| {
-            let f = |i: usize| f32::from_le_bytes([c[i], c[i + 1], c[i + 2], c[i + 3]]) as f64;
-            Point3::new(f(0), f(4), f(8))
-        })
-        .collect()
+    pointweave_testkit::shapes::points_from_f32_le(data, max)
 }

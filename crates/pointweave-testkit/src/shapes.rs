@@ -406,6 +406,20 @@ pub fn uniform_cube(n: usize, seed: u64) -> Vec<Point3> {
     (0..n).map(|_| Point3::new(rng.uniform(), rng.uniform(), rng.uniform())).collect()
 }
 
+/// Up to `max` points decoded from `bytes`, 12 bytes each (three little-endian `f32`; NaN and
+/// infinities kept): the cloud encoding of the `boundary_loops` fuzz target and of its
+/// regression inputs under testdata/fuzz/.
+pub fn points_from_f32_le(bytes: &[u8], max: usize) -> Vec<Point3> {
+    bytes
+        .chunks_exact(12)
+        .take(max)
+        .map(|c| {
+            let f = |i: usize| f64::from(f32::from_le_bytes([c[i], c[i + 1], c[i + 2], c[i + 3]]));
+            Point3::new(f(0), f(4), f(8))
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -325,55 +325,64 @@ fn vertices_of_real_meshes_give_the_mesh_boundary() {
     }
 }
 
-/// Degenerate clouds (issue 9's table, boundary column): each gives a valid result or a named
-/// error, never a panic. Printed as a table with `--nocapture`.
+/// Degenerate clouds (issue 9's table, boundary column): each gives the expected valid result
+/// (its loop count) or the expected named error, never a panic. Printed as a table with
+/// `--nocapture`.
 #[test]
 fn degenerate_clouds_give_a_result_or_a_named_error() {
     use pointweave::boundary::BoundaryError;
+    /// What a case must give.
+    #[derive(Debug)]
+    enum Expect {
+        Loops(usize),
+        TooFewPoints,
+        Normals,
+        NonFinite(usize),
+    }
     let disc = shapes::disc_height_field(2000, 3).points;
     let mut duplicated = disc.clone();
     duplicated.extend(disc.iter().step_by(10).copied());
     let mut clusters = disc.clone();
     clusters.extend(disc.iter().map(|p| *p + Point3::new(1e4, 0.0, 0.0)));
     let scaled = |s: f64, o: f64| disc.iter().map(|p| *p * s + Point3::splat(o)).collect::<Vec<_>>();
-    let cases: Vec<(&str, Vec<Point3>)> = vec![
-        ("0 points", vec![]),
-        ("1 point", vec![Point3::ZERO]),
-        ("2 points", vec![Point3::ZERO, Point3::X]),
-        ("3 points", vec![Point3::ZERO, Point3::X, Point3::Y]),
-        ("all identical", vec![Point3::splat(1.5); 500]),
-        ("collinear", (0..500).map(|i| Point3::new(i as f64, 2.0 * i as f64, 0.0)).collect()),
-        ("10% exact duplicates", duplicated),
-        ("two far-apart clusters", clusters),
-        ("scale 1e-9", scaled(1e-9, 0.0)),
-        ("scale 1e9", scaled(1e9, 0.0)),
-        ("UTM-like offset", scaled(1.0, 5e6)),
-        ("NaN mixed in", {
-            let mut d = disc.clone();
-            d[7].x = f64::NAN;
-            d
-        }),
-        ("k larger than n", disc[..10].to_vec()),
+    let mut with_nan = disc.clone();
+    with_nan[7].x = f64::NAN;
+    let cases: Vec<(&str, Vec<Point3>, Expect)> = vec![
+        ("0 points", vec![], Expect::TooFewPoints),
+        ("1 point", vec![Point3::ZERO], Expect::TooFewPoints),
+        ("2 points", vec![Point3::ZERO, Point3::X], Expect::TooFewPoints),
+        ("3 points", vec![Point3::ZERO, Point3::X, Point3::Y], Expect::TooFewPoints),
+        ("all identical", vec![Point3::splat(1.5); 500], Expect::Normals),
+        ("collinear", (0..500).map(|i| Point3::new(i as f64, 2.0 * i as f64, 0.0)).collect(), Expect::Normals),
+        ("10% exact duplicates", duplicated, Expect::Loops(1)),
+        ("two far-apart clusters", clusters, Expect::Loops(2)),
+        ("scale 1e-9", scaled(1e-9, 0.0), Expect::Loops(1)),
+        ("scale 1e9", scaled(1e9, 0.0), Expect::Loops(1)),
+        ("UTM-like offset", scaled(1.0, 5e6), Expect::Loops(1)),
+        ("NaN mixed in", with_nan, Expect::NonFinite(7)),
+        ("k larger than n", disc[..10].to_vec(), Expect::TooFewPoints),
     ];
-    for (name, pts) in cases {
-        let outcome = match boundary_loops(&pts, None, &BoundaryParams::default(), &NoProgress) {
-            Ok(r) => {
+    for (name, pts, expect) in cases {
+        let result = boundary_loops(&pts, None, &BoundaryParams::default(), &NoProgress);
+        let outcome = match &result {
+            Ok(r) => format!("ok: {} loops, {} boundary points", r.loops.len(), r.boundary_points.len()),
+            Err(e) => format!("error: {e}"),
+        };
+        println!("| {name} | {outcome} |");
+        match (expect, result) {
+            (Expect::Loops(count), Ok(r)) => {
                 let n = pts.len() as u32;
+                assert_eq!(r.loops.len(), count, "{name}");
+                assert!(r.loops.iter().all(|l| l.closed), "{name}: {outcome}");
                 assert!(r.boundary_points.iter().all(|&i| i < n), "{name}");
                 for l in &r.loops {
                     assert!(l.indices.iter().all(|&i| i < n) && (0.0..=1.0).contains(&l.confidence), "{name}");
                 }
-                format!("ok: {} loops, {} boundary points", r.loops.len(), r.boundary_points.len())
             }
-            Err(e) => {
-                let message = e.to_string();
-                assert!(!message.is_empty(), "{name}");
-                if name == "NaN mixed in" {
-                    assert_eq!(e, BoundaryError::NonFinite { point: 7 });
-                }
-                format!("error: {message}")
-            }
-        };
-        println!("| {name} | {outcome} |");
+            (Expect::TooFewPoints, Err(BoundaryError::TooFewPoints { points, .. })) => assert_eq!(points, pts.len()),
+            (Expect::Normals, Err(BoundaryError::Normals(_))) => {}
+            (Expect::NonFinite(point), Err(e)) => assert_eq!(e, BoundaryError::NonFinite { point }, "{name}"),
+            (expect, _) => panic!("{name}: expected {expect:?}, got {outcome}"),
+        }
     }
 }

@@ -11,16 +11,9 @@ fn asset(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../testdata/fuzz").join(name)
 }
 
-/// The fuzz harness's cloud decoding: three little-endian f32 per point.
+/// The fuzz target's cloud decoding (at most 400 points, as in fuzz/fuzz_targets/boundary_loops.rs).
 fn points(bytes: &[u8]) -> Vec<Point3> {
-    bytes
-        .chunks_exact(12)
-        .take(400)
-        .map(|c| {
-            let f = |i: usize| f32::from_le_bytes([c[i], c[i + 1], c[i + 2], c[i + 3]]) as f64;
-            Point3::new(f(0), f(4), f(8))
-        })
-        .collect()
+    pointweave_testkit::shapes::points_from_f32_le(bytes, 400)
 }
 
 /// read_las: a header whose scale/offset turn a stored integer into a non-finite coordinate
@@ -37,9 +30,8 @@ fn las_with_a_non_finite_coordinate_is_refused() {
 #[test]
 fn boundary_loop_confidence_stays_in_the_unit_interval() {
     let pts = points(&std::fs::read(asset("boundary-confidence-range.f32")).unwrap());
-    let Ok(r) = boundary_loops(&pts, None, &BoundaryParams::default(), &NoProgress) else {
-        return;
-    };
+    let r = boundary_loops(&pts, None, &BoundaryParams::default(), &NoProgress).expect("this cloud has loops");
+    assert!(!r.loops.is_empty());
     for l in &r.loops {
         assert!((0.0..=1.0).contains(&l.confidence), "{l:?}");
     }
@@ -60,7 +52,8 @@ fn laz_without_laszip_items_is_an_error_not_a_crash() {
 #[test]
 fn boundary_chain_through_coincident_points_does_not_panic() {
     let pts = points(&std::fs::read(asset("boundary-coincident-chain.f32")).unwrap());
-    if let Ok(r) = boundary_loops(&pts, None, &BoundaryParams::default(), &NoProgress) {
-        assert!(r.loops.iter().all(|l| l.indices.iter().all(|&i| (i as usize) < pts.len())));
-    }
+    let r = boundary_loops(&pts, None, &BoundaryParams::default(), &NoProgress).expect("a valid cloud");
+    println!("{} loops: {:?}", r.loops.len(), r.loops.iter().map(|l| (l.closed, l.indices.len())).collect::<Vec<_>>());
+    assert!(!r.loops.is_empty(), "the chain that crashed is found");
+    assert!(r.loops.iter().all(|l| l.indices.iter().all(|&i| (i as usize) < pts.len())));
 }

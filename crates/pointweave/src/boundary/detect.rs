@@ -57,6 +57,7 @@
 
 use rayon::prelude::*;
 
+use crate::linalg::median;
 use crate::local_delaunay::{point_fan, DelaunayNeighbourhoods, StarBuffers};
 use crate::neighbourhood::Neighbourhoods;
 use crate::normals::pca::point_fit;
@@ -102,21 +103,31 @@ pub fn hole_radius_bound(reach: f64, gamma: f64) -> f64 {
 /// order given (`sorted`: already sorted counter-clockwise; otherwise they are sorted here).
 /// Fewer than two directions give 2π.
 fn largest_gap(angles: &mut [f64], sorted: bool) -> f64 {
+    widest_gap(angles, sorted).gap
+}
+
+/// The largest gap of [`largest_gap`] and the direction of its bisector (for fewer than two
+/// directions: 2π, opposite the only direction, or 0).
+fn widest_gap(angles: &mut [f64], sorted: bool) -> Gap {
     if angles.len() < 2 {
-        return std::f64::consts::TAU;
+        return Gap { gap: std::f64::consts::TAU, bisector: angles.first().map_or(0.0, |a| a + std::f64::consts::PI) };
     }
     if !sorted {
         angles.sort_unstable_by(f64::total_cmp);
     }
-    let mut gap = 0.0f64;
+    let (mut gap, mut bisector) = (0.0f64, 0.0);
     let last = angles.len() - 1;
     for i in 0..=last {
         let d = (angles[(i + 1) % angles.len()] - angles[i]).rem_euclid(std::f64::consts::TAU);
         // The step from the last direction back to the first closes the turn: when every
         // direction is the same, it is the whole turn that is open.
-        gap = gap.max(if d == 0.0 && i == last { std::f64::consts::TAU } else { d });
+        let d = if d == 0.0 && i == last { std::f64::consts::TAU } else { d };
+        if d > gap {
+            gap = d;
+            bisector = angles[i] + 0.5 * d;
+        }
     }
-    gap
+    Gap { gap, bisector }
 }
 
 /// The opening angle of every point (radians, in `[0, 2π]`) over the given neighbour lists
@@ -134,11 +145,7 @@ pub(crate) fn opening_angles(points: &[Point3], frames: &[LocalFrame], neighbour
             let p = points[i];
             let f = frames[i];
             angles.clear();
-            angles.extend(list.iter().filter(|&&j| j as usize != i).filter_map(|&j| {
-                let d = points[j as usize] - p;
-                let (x, y) = (d.dot(f.tangent1), d.dot(f.tangent2));
-                (x != 0.0 || y != 0.0).then(|| y.atan2(x))
-            }));
+            angles.extend(list.iter().filter(|&&j| j as usize != i).filter_map(|&j| direction(points, p, &f, j)));
             largest_gap(angles, sorted)
         })
         .collect()
@@ -266,7 +273,7 @@ pub(crate) fn second_look(
                     frame = point_fit(points, iu, &row[..CANDIDATE_FIT]).1;
                 }
                 list.clear();
-                list.extend_from_slice(nb.of(iu));
+                list.extend_from_slice(row);
                 let mut enlarged = false;
                 let mut size = list.len();
                 while spread(points, iu, list, &frame) < MIN_SPREAD && size < MAX_GROWTH * k && size + 1 < n {
@@ -354,25 +361,16 @@ fn star_gap(
     point_fan(points, i, list, frame, buffers, star);
     let p = points[i];
     dirs.clear();
-    dirs.extend(star.iter().filter_map(|&j| {
-        let d = points[j as usize] - p;
-        let (x, y) = (d.dot(frame.tangent1), d.dot(frame.tangent2));
-        (x != 0.0 || y != 0.0).then(|| y.atan2(x))
-    }));
-    if dirs.len() < 2 {
-        return Gap { gap: std::f64::consts::TAU, bisector: dirs.first().map_or(0.0, |a| a + std::f64::consts::PI) };
-    }
-    let (mut gap, mut bisector) = (0.0f64, 0.0);
-    let last = dirs.len() - 1;
-    for k in 0..=last {
-        let d = (dirs[(k + 1) % dirs.len()] - dirs[k]).rem_euclid(std::f64::consts::TAU);
-        let d = if d == 0.0 && k == last { std::f64::consts::TAU } else { d };
-        if d > gap {
-            gap = d;
-            bisector = dirs[k] + 0.5 * d;
-        }
-    }
-    Gap { gap, bisector }
+    dirs.extend(star.iter().filter_map(|&j| direction(points, p, frame, j)));
+    widest_gap(dirs, true)
+}
+
+/// The direction (radians, in `frame`) from `p` to point `j` projected onto the tangent plane;
+/// `None` when the projection is `p` itself.
+fn direction(points: &[Point3], p: Point3, frame: &LocalFrame, j: u32) -> Option<f64> {
+    let d = points[j as usize] - p;
+    let (x, y) = (d.dot(frame.tangent1), d.dot(frame.tangent2));
+    (x != 0.0 || y != 0.0).then(|| y.atan2(x))
 }
 
 /// Spread ratio `√(μ_min / μ_max)` of the projections of `list` onto `frame` (0 for fewer than
@@ -442,11 +440,9 @@ pub(crate) fn exposed(points: &[Point3], frames: &[LocalFrame], d: &DelaunayNeig
         (v.dot(f.tangent1), v.dot(f.tangent2))
     };
     let mut lengths: Vec<f64> = d.of(i).iter().map(|&j| points[j as usize].distance(p)).collect();
-    if lengths.is_empty() {
+    let Some(median) = median(&mut lengths) else {
         return true;
-    }
-    let mid = lengths.len() / 2;
-    let median = *lengths.select_nth_unstable_by(mid, f64::total_cmp).1;
+    };
     let shortest = lengths.iter().copied().fold(f64::INFINITY, f64::min);
     let normal = f.tangent1.cross(f.tangent2);
     let off_plane = d.of(i).iter().map(|&j| (points[j as usize] - p).dot(normal).abs()).fold(0.0, f64::max);

@@ -46,6 +46,7 @@ use crate::graph::{
     Weights,
 };
 use crate::laplacian::{Stencils, WeightKind};
+use crate::linalg::median;
 use crate::neighbourhood::{compute, Neighbourhood, Neighbourhoods};
 use crate::param::{convex_combination_map, ConvexMapParams};
 use crate::progress::NoProgress;
@@ -300,15 +301,15 @@ fn component_loop(
         let vertices = thin.apply(b, smooth(b, graph, to_global(&order, sub), true), true);
         return Some((RawLoop { left_out: m - vertices.len(), vertices, closed: true, method, non_edges }, pruned));
     }
-    let (sub, sub_edges, order) = if 2 * in_graph < m {
+    let (sub, sub_edges, sg, pts, order) = if 2 * in_graph < m {
         // Mostly trees (a loop broken by missed points is a path, which the spur removal eats
         // whole): the chain is a longest shortest path of the whole component; what hangs off
         // it is left out.
         let all_edges: Vec<[u32; 2]> = edges.iter().map(|e| e.1).collect();
-        let cg = CsrGraph::from_edges(m, &all_edges).expect("local edges");
+        let sg = CsrGraph::from_edges(m, &all_edges).expect("local edges");
         let pts: Vec<Point3> = vs.iter().map(|&v| b[v as usize]).collect();
-        let order = crate::graph::double_sweep_path(&cg, &pts, 0);
-        ((0..m as u32).collect::<Vec<u32>>(), all_edges, order)
+        let order = crate::graph::double_sweep_path(&sg, &pts, 0);
+        ((0..m as u32).collect::<Vec<u32>>(), all_edges, sg, pts, order)
     } else {
         // A chain of blocks: order the vertices still in the graph by the 1D map between its
         // ends.
@@ -318,17 +319,14 @@ fn component_loop(
         let sg = CsrGraph::from_edges(sub.len(), &sub_edges).expect("sub edges");
         let pts: Vec<Point3> = sub.iter().map(|&v| b[vs[v as usize] as usize]).collect();
         let order = chain_order(&sg, &pts);
-        (sub, sub_edges, order)
+        (sub, sub_edges, sg, pts, order)
     };
     if order.len() < 3 {
         return None;
     }
-    let sg = CsrGraph::from_edges(sub.len(), &sub_edges).expect("sub edges");
-    let pts: Vec<Point3> = sub.iter().map(|&v| b[vs[v as usize] as usize]).collect();
     let non_edges = steps_off_graph(&sg, &order, false);
     let mut lengths: Vec<f64> = sub_edges.iter().map(|e| pts[e[0] as usize].distance(pts[e[1] as usize])).collect();
-    let mid = lengths.len() / 2;
-    let median = if lengths.is_empty() { 0.0 } else { *lengths.select_nth_unstable_by(mid, f64::total_cmp).1 };
+    let median = median(&mut lengths).unwrap_or(0.0);
     let gap = pts[order[0] as usize].distance(pts[order[order.len() - 1] as usize]);
     let closed = gap <= params.close_factor * median;
     let vertices = thin.apply(b, smooth(b, graph, to_global(&order, &sub), closed), closed);
@@ -355,8 +353,7 @@ pub(crate) fn split_jumps(
         }
         let step = |i: usize| b[r.vertices[i] as usize].distance(b[r.vertices[i + 1] as usize]);
         let mut steps: Vec<f64> = (0..r.vertices.len() - 1).map(step).collect();
-        let mid = steps.len() / 2;
-        let limit = close_factor * *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
+        let limit = close_factor * median(&mut steps).expect("at least three steps");
         let mut start = 0;
         let mut pieces = Vec::new();
         for i in 0..r.vertices.len() - 1 {
@@ -376,8 +373,10 @@ pub(crate) fn split_jumps(
                 dropped += 1;
                 continue;
             }
-            let left_out = r.left_out;
-            out.push(RawLoop { vertices, closed: false, method: r.method, left_out, non_edges: 0 });
+            // The whole chain's off-graph steps, capped by the piece's steps: like non_edges of
+            // any loop after the vertex filters, an upper estimate.
+            let non_edges = r.non_edges.min(vertices.len() - 1);
+            out.push(RawLoop { vertices, closed: false, method: r.method, left_out: r.left_out, non_edges });
         }
     }
     (out, cuts, dropped)
@@ -496,8 +495,7 @@ impl Thinning<'_> {
             }
             let mut lengths: Vec<f64> =
                 (0..n).map(|i| b[vertices[i] as usize].distance(b[vertices[(i + 1) % n] as usize])).collect();
-            let mid = lengths.len() / 2;
-            let median = *lengths.select_nth_unstable_by(mid, f64::total_cmp).1;
+            let median = median(&mut lengths).expect("more than four vertices");
             let mut keep = vec![true; n];
             let inner = if closed { 0..n } else { 1..n - 1 };
             for i in inner {

@@ -338,11 +338,7 @@ pub fn boundary_loops(
 
 fn median_reach(nb: &Neighbourhoods) -> f64 {
     let mut reach: Vec<f64> = (0..nb.len()).filter_map(|i| nb.distances_of(i).last().copied()).collect();
-    if reach.is_empty() {
-        return 0.0;
-    }
-    let mid = reach.len() / 2;
-    *reach.select_nth_unstable_by(mid, f64::total_cmp).1
+    crate::linalg::median(&mut reach).unwrap_or(0.0)
 }
 
 /// Orientation, kind, length and diagnostics of every raw loop (see [`classify`]).

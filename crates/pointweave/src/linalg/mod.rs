@@ -16,11 +16,13 @@
 pub mod direct;
 pub mod eigen3;
 pub mod krylov;
+pub mod median;
 pub mod solve;
 pub mod sparse;
 
 pub use direct::{Cholesky, CholeskySymbolic, DirectError, FillOrdering, LuFactor};
 pub use eigen3::{symmetric_eigen3, symmetric_eigen3_jacobi, symmetric_eigenvalues3, SymmetricEigen3};
 pub use krylov::{bicgstab, conjugate_gradient, IterativeParams, IterativeSolution};
+pub use median::median;
 pub use solve::{solve_sparse, SolveError, SolverChoice, SolverParams, SolverReport, SparseSolution};
 pub use sparse::{CsrMatrix, SparseError};

@@ -470,13 +470,7 @@ pub fn reconstruct_curve(points: &[Point3], params: &CurveParams) -> Result<Curv
         .filter(|&d| d > 0.0)
         .collect();
     let longest = edges.iter().copied().fold(0.0f64, f64::max);
-    let longest_edge_ratio = if edges.is_empty() {
-        1.0
-    } else {
-        let mid = edges.len() / 2;
-        let median = *edges.select_nth_unstable_by(mid, f64::total_cmp).1;
-        longest / median
-    };
+    let longest_edge_ratio = crate::linalg::median(&mut edges).map_or(1.0, |median| longest / median);
     Ok(CurveOrder {
         order,
         t,
