@@ -45,6 +45,7 @@ pub mod normals;
 pub mod param;
 pub mod progress;
 pub mod spatial;
+pub mod surface;
 pub mod types;
 
 pub use types::{Aabb, Point3, PointCloud, Polyline, TriMesh, Vector3};

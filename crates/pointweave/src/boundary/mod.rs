@@ -28,11 +28,11 @@ use std::time::Instant;
 pub use detect::{hole_radius_bound, Criterion};
 pub use loops::{LoopMethod, LoopParams};
 
-use crate::local_delaunay::{local_delaunay, LocalDelaunayError};
-use crate::neighbourhood::{Neighbourhood, Neighbourhoods};
-use crate::normals::{LocalFrame, NormalParams, NormalsError};
+use crate::local_delaunay::LocalDelaunayError;
+use crate::neighbourhood::Neighbourhoods;
+use crate::normals::NormalsError;
 use crate::progress::Progress;
-use crate::spatial::KdTree;
+use crate::surface::SurfaceSample;
 use crate::types::{Point3, Vector3};
 
 /// Options of [`boundary_loops`].
@@ -211,68 +211,48 @@ pub fn boundary_loops(
     params: &BoundaryParams,
     progress: &dyn Progress,
 ) -> Result<BoundaryResult, BoundaryError> {
-    let (k, gamma) = resolve(points, params)?;
+    let (k, _) = resolve(points, params)?;
     if let Some(given) = normals {
         if given.len() != points.len() {
             return Err(BoundaryError::NormalCount { points: points.len(), normals: given.len() });
         }
     }
-    let mut stage_seconds = Vec::new();
+    let sample = SurfaceSample::build(points, normals, k, progress)?;
+    boundary_loops_on(&sample, params)
+}
+
+/// [`boundary_loops`] on a sample built already (its `k` replaces `params.k`): the meshless
+/// triangulation runs the boundary stage on the neighbourhoods and normals it uses itself.
+///
+/// # Errors
+/// As [`boundary_loops`] (bad parameters, too few points).
+pub fn boundary_loops_on(sample: &SurfaceSample, params: &BoundaryParams) -> Result<BoundaryResult, BoundaryError> {
+    let points = sample.points();
+    let (k, gamma) = resolve(points, &BoundaryParams { k: Some(sample.k), ..*params })?;
+    let mut stage_seconds = vec![("normals", sample.seconds)];
     let mut clock = Instant::now();
     let mut lap = |name: &'static str| {
         stage_seconds.push((name, clock.elapsed().as_secs_f64()));
         clock = Instant::now();
     };
-    let tree = KdTree::new(points).map_err(|e| BoundaryError::InvalidParameter(e.to_string()))?;
-    // Usable given normals (every one finite and non-zero) replace the estimate: the frames are
-    // any tangent basis of them. Otherwise PCA normals, oriented by the MST propagation.
-    let usable = normals.filter(|g| g.iter().all(|v| v.is_finite() && v.length_squared() > 0.0));
-    let (n, frames, nb): (Vec<Vector3>, Vec<LocalFrame>, Neighbourhoods) = match usable {
-        Some(given) => {
-            let nb =
-                crate::neighbourhood::compute(&tree, Neighbourhood::Knn { k }, progress).map_err(NormalsError::from)?;
-            let n: Vec<Vector3> = given.iter().map(|v| v.normalize()).collect();
-            let frames = n
-                .iter()
-                .map(|v| {
-                    let (tangent1, tangent2) = v.any_orthonormal_pair();
-                    LocalFrame { tangent1, tangent2 }
-                })
-                .collect();
-            (n, frames, nb)
-        }
-        None => {
-            let normal_params = NormalParams { neighbourhood: Neighbourhood::Knn { k }, ..NormalParams::default() };
-            let estimated = crate::normals::estimate_normals_with_index(&tree, &normal_params, progress)?;
-            let mut n: Vec<Vector3> = estimated.normals().to_vec();
-            if let Some(given) = normals {
-                for (e, g) in n.iter_mut().zip(given) {
-                    if e.dot(*g) < 0.0 {
-                        *e = -*e;
-                    }
-                }
-            }
-            (n, estimated.pca.frames, estimated.neighbourhoods)
-        }
-    };
-    let nb = &nb;
-    lap("normals");
+    let tree = &sample.tree;
+    let (n, frames, nb) = (&sample.normals, &sample.frames, &sample.neighbourhoods);
     let delaunay = match params.criterion {
-        Criterion::Delaunay => Some(local_delaunay(points, nb, &frames)?),
+        Criterion::Delaunay => Some(sample.delaunay()?),
         Criterion::Knn => None,
     };
     let lists = match &delaunay {
         Some(d) => detect::NeighbourLists::Delaunay(d),
         None => detect::NeighbourLists::Knn(nb),
     };
-    let mut angles = detect::opening_angles(points, &frames, lists);
+    let mut angles = detect::opening_angles(points, frames, lists);
     let low = params.gamma_low.unwrap_or(match params.criterion {
         Criterion::Delaunay => DEFAULT_GAMMA_LOW.min(gamma),
         Criterion::Knn => gamma,
     });
     let second_look = match params.criterion {
         Criterion::Delaunay => {
-            detect::second_look(points, &tree, nb, &frames, usable.is_none(), &mut angles, gamma, low)
+            detect::second_look(points, tree, nb, frames, !sample.normals_given, &mut angles, gamma, low)
         }
         Criterion::Knn => detect::SecondLook::default(),
     };
@@ -297,12 +277,12 @@ pub fn boundary_loops(
     }
     let b: Vec<Point3> = boundary_points.iter().map(|&i| points[i as usize]).collect();
     let bn: Vec<Vector3> = boundary_points.iter().map(|&i| n[i as usize]).collect();
-    let (mut raw, mut graph) = loops::extract(&b, &bn, &boundary_points, &tree, nb, &is_boundary, &params.loops);
+    let (mut raw, mut graph) = loops::extract(&b, &bn, &boundary_points, tree, nb, &is_boundary, &params.loops);
     if let Some(d) = &delaunay {
         // Loop vertices are the exposed points (the outermost row; detect::exposed).
         raw.retain_mut(|r| {
             let before = r.vertices.len();
-            r.vertices.retain(|&v| detect::exposed(points, &frames, d, boundary_points[v as usize] as usize));
+            r.vertices.retain(|&v| detect::exposed(points, frames, d, boundary_points[v as usize] as usize));
             r.left_out += before - r.vertices.len();
             graph.unexposed += before - r.vertices.len();
             let keep = r.vertices.len() >= params.loops.min_points.max(3);
@@ -314,7 +294,7 @@ pub fn boundary_loops(
     graph.chain_cuts = cuts;
     graph.small_components += dropped;
     lap("loops");
-    let mut result_loops = finish_loops(points, &n, nb, &is_boundary, &boundary_points, raw);
+    let mut result_loops = finish_loops(points, n, nb, &is_boundary, &boundary_points, raw);
     sort_loops(&mut result_loops);
     let detected = boundary_points;
     let mut boundary_points: Vec<u32> = result_loops.iter().flat_map(|l| l.indices.iter().copied()).collect();
