@@ -149,21 +149,7 @@ pub fn convex_combination_map(
 ) -> Result<ConvexMap, ParamError> {
     let start = Instant::now();
     let n = points.len();
-    if fixed.len() != positions.len() {
-        return Err(ParamError::FixedCount { fixed: fixed.len(), positions: positions.len() });
-    }
-    // Position of each point among the fixed (u32::MAX: free).
-    let mut fixed_slot = vec![u32::MAX; n];
-    for (k, &p) in fixed.iter().enumerate() {
-        if p as usize >= n || fixed_slot[p as usize] != u32::MAX {
-            return Err(ParamError::BadFixed { position: k, point: p });
-        }
-        if !positions[k].iter().all(|c| c.is_finite()) {
-            return Err(ParamError::NonFinitePosition { point: p });
-        }
-        fixed_slot[p as usize] = k as u32;
-    }
-    let free: Vec<bool> = fixed_slot.iter().map(|&s| s == u32::MAX).collect();
+    let free = free_mask(n, fixed, positions)?;
     let l = laplacian_rows(points, stencils, params.weights, Normalization::Unnormalized, &free)?;
     if l.negative_weights > 0 && !params.allow_negative_weights {
         let point = (0..n)
@@ -174,17 +160,66 @@ pub fn convex_combination_map(
             .unwrap_or(0);
         return Err(ParamError::NegativeWeights { point, count: l.negative_weights, kind: params.weights });
     }
+    let weights_seconds = start.elapsed().as_secs_f64();
+    let mut map = convex_combination_map_from_rows(&l.matrix, fixed, positions, &params.solver)?;
+    map.assembly_seconds += weights_seconds;
+    map.negative_weights = l.negative_weights;
+    Ok(map)
+}
+
+/// Which points are free (not in `fixed`), after checking the fixed data.
+fn free_mask(n: usize, fixed: &[u32], positions: &[[f64; 2]]) -> Result<Vec<bool>, ParamError> {
+    if fixed.len() != positions.len() {
+        return Err(ParamError::FixedCount { fixed: fixed.len(), positions: positions.len() });
+    }
+    let mut free = vec![true; n];
+    for (k, &p) in fixed.iter().enumerate() {
+        if p as usize >= n || !free[p as usize] {
+            return Err(ParamError::BadFixed { position: k, point: p });
+        }
+        if !positions[k].iter().all(|c| c.is_finite()) {
+            return Err(ParamError::NonFinitePosition { point: p });
+        }
+        free[p as usize] = false;
+    }
+    Ok(free)
+}
+
+/// The convex combination map for weights assembled by the caller: `rows` is the `n × n`
+/// unnormalized Laplacian (row `i` of a free point holds `Σ_j w_ij` on the diagonal and `−w_ij`
+/// at each neighbour `j`; the rows of fixed points are ignored), as `laplacian_rows` builds it.
+/// The meshless triangulation uses it with weights computed on projected stars. A free point
+/// must reach a fixed one through the nonzero entries (boundary connected).
+///
+/// # Errors
+/// As [`convex_combination_map`], without the weight errors: inconsistent fixed data, a free row
+/// whose diagonal is not positive (`LaplacianError::NonPositiveSum`), a free point that is not
+/// boundary connected, or a failed solve.
+pub fn convex_combination_map_from_rows(
+    rows: &CsrMatrix,
+    fixed: &[u32],
+    positions: &[[f64; 2]],
+    solver: &SolverParams,
+) -> Result<ConvexMap, ParamError> {
+    let start = Instant::now();
+    let n = rows.rows();
+    let free = free_mask(n, fixed, positions)?;
+    let mut fixed_slot = vec![u32::MAX; n];
+    for (k, &p) in fixed.iter().enumerate() {
+        fixed_slot[p as usize] = k as u32;
+    }
+    let l = rows;
     // A free point whose weights do not sum to a positive value (possible with cotangent
     // weights) has no convex combination: the same error as the row normalization gives.
     if let Some(point) = (0..n).find(|&i| {
-        free[i] && !stencils.of(i).is_empty() && {
-            let d = l.matrix.get(i, i);
+        free[i] && !l.row(i).0.is_empty() && {
+            let d = l.get(i, i);
             d.is_nan() || d <= 0.0
         }
     }) {
-        return Err(LaplacianError::NonPositiveSum { point, sum: l.matrix.get(point, point) }.into());
+        return Err(LaplacianError::NonPositiveSum { point, sum: l.get(point, point) }.into());
     }
-    check_boundary_connected(stencils, &free)?;
+    check_boundary_connected(l, &free)?;
     // Renumber the free points 0..m and split each row into the system and the right-hand side.
     let mut unknown = vec![u32::MAX; n];
     let mut free_points = Vec::new();
@@ -198,7 +233,7 @@ pub fn convex_combination_map(
         m,
         || (),
         |_, r, row| {
-            let (cols, vals) = l.matrix.row(free_points[r]);
+            let (cols, vals) = l.row(free_points[r]);
             row.extend(
                 cols.iter().zip(vals).filter(|&(&j, _)| free[j as usize]).map(|(&j, &v)| (unknown[j as usize], v)),
             );
@@ -213,7 +248,7 @@ pub fn convex_combination_map(
             .par_iter()
             .with_min_len(4096)
             .map(|&i| {
-                let (cols, vals) = l.matrix.row(i);
+                let (cols, vals) = l.row(i);
                 cols.iter()
                     .zip(vals)
                     .filter(|&(&j, _)| !free[j as usize])
@@ -228,23 +263,28 @@ pub fn convex_combination_map(
         .collect();
     let assembly_seconds = start.elapsed().as_secs_f64();
     let x0: Vec<Vec<f64>> = (0..2).map(|c| vec![centre[c] / k; m]).collect();
-    let solution = solve_sparse(&a, &[&rhs[0], &rhs[1]], Some(&[&x0[0], &x0[1]]), &params.solver)?;
+    let solution = solve_sparse(&a, &[&rhs[0], &rhs[1]], Some(&[&x0[0], &x0[1]]), solver)?;
     for (c, x) in solution.x.iter().enumerate() {
         for (r, &i) in free_points.iter().enumerate() {
             uv[i][c] = x[r];
         }
     }
-    Ok(ConvexMap { uv, solve: solution.report, assembly_seconds, negative_weights: l.negative_weights })
+    Ok(ConvexMap { uv, solve: solution.report, assembly_seconds, negative_weights: 0 })
 }
 
-/// Reverse breadth-first search from the fixed points along the stencils' directed edges
-/// `i → j` (`j` in the stencil of `i`): every free point must be reached.
-fn check_boundary_connected(stencils: &Stencils, free: &[bool]) -> Result<(), ParamError> {
+/// Reverse breadth-first search from the fixed points along the directed edges `i → j` of the
+/// free rows (`j ≠ i` with a nonzero weight in row `i`): every free point must be reached.
+fn check_boundary_connected(rows: &CsrMatrix, free: &[bool]) -> Result<(), ParamError> {
     let n = free.len();
+    let neighbours = |i: usize| {
+        let (cols, vals) = rows.row(i);
+        let keep = free[i];
+        cols.iter().zip(vals).filter(move |&(&j, &v)| keep && j as usize != i && v != 0.0).map(|(&j, _)| j)
+    };
     // Reverse adjacency: for each j, the points i with j in their stencil.
     let mut count = vec![0usize; n + 1];
     for i in 0..n {
-        for &j in stencils.of(i) {
+        for j in neighbours(i) {
             count[j as usize + 1] += 1;
         }
     }
@@ -254,7 +294,7 @@ fn check_boundary_connected(stencils: &Stencils, free: &[bool]) -> Result<(), Pa
     let mut fill = count.clone();
     let mut reverse = vec![0u32; count[n]];
     for i in 0..n {
-        for &j in stencils.of(i) {
+        for j in neighbours(i) {
             reverse[fill[j as usize]] = i as u32;
             fill[j as usize] += 1;
         }
