@@ -44,6 +44,7 @@ pub mod neighbourhood;
 pub mod normals;
 pub mod param;
 pub mod progress;
+pub mod reconstruct;
 pub mod spatial;
 pub mod surface;
 pub mod types;

@@ -1,0 +1,372 @@
+//! Meshless-parameterization triangulation of a disc-like point cloud (thesis chapter 6,
+//! Floater–Reimers; ALGORITHMS.md §3.6.3 and §6).
+//!
+//! [`meshless`] runs:
+//! 1. **Sample**: `k` nearest neighbours, normals and frames ([`SurfaceSample`]), and the local
+//!    Delaunay neighbourhoods (the star of each point among its projected neighbours).
+//! 2. **Boundary** (`boundary::boundary_loops_on`, chapter 5) on the same sample. The outer loop
+//!    is the loop the boundary stage classifies as outer (it encloses all others in the cloud's
+//!    plane); when none does (a strongly curved cloud), the longest closed loop. Other loops and
+//!    open chains are *interior* here, as in the thesis's chapter 6; their count is reported
+//!    ([`MeshlessResult::holes_ignored`]), and `reconstruct::holes` is the method for them.
+//! 3. **Border**: the outer loop onto the unit circle by chord length (default; strictly convex,
+//!    so every loop edge is an edge of the 2D hull and the mesh boundary is exactly the loop), the
+//!    square, or the loop's own positions in its best-fit plane (for the planar reproduction
+//!    oracle; not convex in general, and then the triangulation covers the hull of the border).
+//! 4. **Weights** on the *projected* star of every interior point (centre at the origin of its
+//!    tangent frame), so that they reproduce the projected centre: mean value by default (positive
+//!    because a Delaunay star is star-shaped about its centre), shape-preserving or uniform on the
+//!    same stars, or reciprocal distances on the `k` nearest neighbours (the Floater–Reimers
+//!    choice). A point whose fan is open (it lies on the hull of its projected neighbours: a
+//!    boundary point the detection missed, or a hole's rim) or whose star is degenerate gets
+//!    reciprocal weights on its `k` nearest neighbours, still a convex combination
+//!    ([`MeshlessResult::fallback_points`]).
+//! 5. **Solve** (§6.3–§6.5): interior points first, boundary columns moved to the right-hand
+//!    side (`param::convex_combination_map_from_rows`), then `linalg::solve_sparse`: a
+//!    fill-reducing ordering and one sparse LU (Cholesky for the symmetric uniform weights)
+//!    serving both coordinates, or BiCGSTAB when the factor would exceed the memory budget. The
+//!    report names the solver, the factor's nonzeros and its memory.
+//! 6. **Triangulation**: the 2D Delaunay triangulation of all parameter points
+//!    (`reconstruct::planar`), whose connectivity is the 3D mesh. It is planar by construction,
+//!    so the mesh is a disc whatever the parameterization; a poor parameterization shows as long
+//!    triangles and as triangles flipped against the normals, which are counted.
+//!
+//! Output vertices are the input points in input order; points with exactly the same parameter
+//! position as an earlier one (exact 3D duplicates) cannot be vertices and are listed as dropped.
+//! The orientation follows the normals: the outer loop is oriented with the surface on its left
+//! as seen from the normals, mapped counter-clockwise, and the planar triangles are
+//! counter-clockwise.
+
+use std::time::Instant;
+
+use crate::boundary::{boundary_loops_on, BoundaryError, BoundaryParams, LoopKind};
+use crate::laplacian::{stencil_weights, WeightKind};
+use crate::linalg::{CsrMatrix, SolverParams, SolverReport};
+use crate::mesh::{topology_report, MeshError, TopologyReport};
+use crate::normals::NormalsError;
+use crate::param::{border_positions, convex_combination_map_from_rows, BorderError, BorderShape, ParamError, Spacing};
+use crate::progress::Progress;
+use crate::reconstruct::planar::{delaunay_2d, PlanarError};
+use crate::surface::SurfaceSample;
+use crate::types::{Point3, TriMesh, Vector3};
+
+/// The weights of the interior points (module docs, step 4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MeshlessWeights {
+    /// Mean value weights on the projected Delaunay star (default).
+    MeanValue,
+    /// Shape-preserving weights on the projected Delaunay star.
+    ShapePreserving,
+    /// Uniform weights on the Delaunay neighbours.
+    Uniform,
+    /// Reciprocal distances to the `k` nearest neighbours (Floater–Reimers).
+    Reciprocal,
+}
+
+impl MeshlessWeights {
+    /// The kebab-case name used by the CLI and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            MeshlessWeights::MeanValue => "mean-value",
+            MeshlessWeights::ShapePreserving => "shape-preserving",
+            MeshlessWeights::Uniform => "uniform",
+            MeshlessWeights::Reciprocal => "reciprocal",
+        }
+    }
+}
+
+/// Where the outer loop goes in the plane (module docs, step 3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MeshlessBorder {
+    /// The unit circle (default).
+    Circle,
+    /// The unit square, corners at the loop's quarter points.
+    Square,
+    /// The loop's own positions, projected onto its best-fit plane.
+    Own,
+}
+
+/// Options of [`meshless`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeshlessParams {
+    /// Neighbours per point for normals, Delaunay stars and the boundary stage. Default 16.
+    pub k: usize,
+    /// Interior weights. Default mean value.
+    pub weights: MeshlessWeights,
+    /// Border shape. Default circle.
+    pub border: MeshlessBorder,
+    /// Spacing of the loop along the circle or square. Default chord length.
+    pub spacing: Spacing,
+    /// Options of the boundary stage (its `k` is replaced by this `k`).
+    pub boundary: BoundaryParams,
+    /// The linear solver (default automatic, with the default memory budget).
+    pub solver: SolverParams,
+}
+
+impl Default for MeshlessParams {
+    fn default() -> Self {
+        MeshlessParams {
+            k: 16,
+            weights: MeshlessWeights::MeanValue,
+            border: MeshlessBorder::Circle,
+            spacing: Spacing::ChordLength,
+            boundary: BoundaryParams::default(),
+            solver: crate::param::ConvexMapParams::default().solver,
+        }
+    }
+}
+
+/// Why the cloud could not be triangulated by the meshless method.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum MeshlessError {
+    /// A parameter is out of range.
+    #[error("invalid parameter: {0}")]
+    InvalidParameter(String),
+    /// Normals or neighbourhoods could not be computed (too few points, all identical, ...).
+    #[error("normals: {0}")]
+    Sample(#[from] NormalsError),
+    /// The boundary stage failed.
+    #[error("boundary: {0}")]
+    Boundary(#[from] BoundaryError),
+    /// No closed boundary loop: the method needs a disc-like cloud.
+    #[error(
+        "found no closed boundary loop ({open_chains} open chains): the cloud looks closed or its rim is too \
+         sparse to follow; the meshless method needs a disc-like cloud with an outer boundary"
+    )]
+    NoBoundary {
+        /// Open chains found instead.
+        open_chains: usize,
+    },
+    /// The border map failed (a degenerate outer loop).
+    #[error("border: {0}")]
+    Border(#[from] BorderError),
+    /// Points that no chain of neighbours joins to the outer boundary: several pieces.
+    #[error(
+        "point {point} and {} other points are not connected to the outer boundary through their neighbourhoods: \
+         the cloud has several pieces (triangulate each piece on its own)", count - 1
+    )]
+    Disconnected {
+        /// The smallest such point.
+        point: usize,
+        /// How many there are.
+        count: usize,
+    },
+    /// The parameterization (weights or solve) failed.
+    #[error("parameterization: {0}")]
+    Param(ParamError),
+    /// The planar triangulation failed.
+    #[error("triangulation: {0}")]
+    Planar(#[from] PlanarError),
+    /// The output mesh failed its own check (a bug).
+    #[error("output mesh: {0}")]
+    Mesh(#[from] MeshError),
+}
+
+impl From<ParamError> for MeshlessError {
+    fn from(e: ParamError) -> Self {
+        match e {
+            ParamError::NotBoundaryConnected { point, count } => MeshlessError::Disconnected { point, count },
+            e => MeshlessError::Param(e),
+        }
+    }
+}
+
+/// Result of [`meshless`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshlessResult {
+    /// The mesh: the input points as vertices (input order), the triangles.
+    pub mesh: TriMesh,
+    /// Parameter position of every point.
+    pub uv: Vec<[f64; 2]>,
+    /// The outer loop (input indices, surface on the left).
+    pub outer_loop: Vec<u32>,
+    /// Closed loops other than the outer one, treated as interior.
+    pub holes_ignored: usize,
+    /// Open boundary chains, treated as interior.
+    pub open_chains: usize,
+    /// Interior points that fell back to reciprocal kNN weights (open fan or degenerate star).
+    pub fallback_points: usize,
+    /// Points left out of the mesh (same parameter position as an earlier point), ascending.
+    pub dropped: Vec<u32>,
+    /// Triangles whose normal points against their vertices' normals.
+    pub flipped_against_normals: usize,
+    /// The linear solve.
+    pub solve: SolverReport,
+    /// Topology of the output (the `pointweave check` report).
+    pub topology: TopologyReport,
+    /// Wall time per stage, seconds: normals, boundary, weights, solve, triangulation, check.
+    pub stage_seconds: Vec<(&'static str, f64)>,
+}
+
+/// Triangulates the disc-like cloud `points` by meshless parameterization (module docs).
+/// `normals`, if given and all finite and non-zero, are used instead of estimated ones.
+///
+/// # Errors
+/// [`MeshlessError`]: bad parameters or input (naming the point), no closed boundary, several
+/// pieces, or a failed solve.
+pub fn meshless(
+    points: &[Point3],
+    normals: Option<&[Vector3]>,
+    params: &MeshlessParams,
+    progress: &dyn Progress,
+) -> Result<MeshlessResult, MeshlessError> {
+    if params.k < 3 {
+        return Err(MeshlessError::InvalidParameter(format!("k must be at least 3, got {}", params.k)));
+    }
+    let mut stage_seconds = Vec::new();
+    let sample = SurfaceSample::build(points, normals, params.k, progress)?;
+    stage_seconds.push(("normals", sample.seconds));
+    let mut clock = Instant::now();
+    let mut lap = |name: &'static str, stages: &mut Vec<(&'static str, f64)>| {
+        stages.push((name, clock.elapsed().as_secs_f64()));
+        clock = Instant::now();
+    };
+    let boundary = boundary_loops_on(&sample, &params.boundary)?;
+    let closed: Vec<&crate::boundary::BoundaryLoop> = boundary.loops.iter().filter(|l| l.closed).collect();
+    let open_chains = boundary.loops.len() - closed.len();
+    let outer = closed
+        .iter()
+        .find(|l| l.kind == LoopKind::Outer)
+        .or_else(|| closed.iter().max_by(|a, b| a.length.total_cmp(&b.length)))
+        .ok_or(MeshlessError::NoBoundary { open_chains })?;
+    let outer_loop = outer.indices.clone();
+    let holes_ignored = closed.len() - 1;
+    lap("boundary", &mut stage_seconds);
+
+    let positions = match params.border {
+        MeshlessBorder::Circle => border_positions(points, &outer_loop, BorderShape::Circle, params.spacing)?,
+        MeshlessBorder::Square => border_positions(points, &outer_loop, BorderShape::Square, params.spacing)?,
+        MeshlessBorder::Own => own_positions(points, &outer_loop),
+    };
+    let mut fixed = vec![false; points.len()];
+    for &i in &outer_loop {
+        fixed[i as usize] = true;
+    }
+    let (rows, fallback_points) = interior_rows(&sample, &fixed, params.weights)?;
+    lap("weights", &mut stage_seconds);
+    let map = convex_combination_map_from_rows(&rows, &outer_loop, &positions, &params.solver)?;
+    lap("solve", &mut stage_seconds);
+    let planar = delaunay_2d(&map.uv)?;
+    let mesh = TriMesh { vertices: points.to_vec(), triangles: planar.triangles };
+    lap("triangulation", &mut stage_seconds);
+    let flipped_against_normals = flipped_against(&mesh, &sample.normals);
+    let topology = topology_report(&mesh)?;
+    lap("check", &mut stage_seconds);
+    Ok(MeshlessResult {
+        mesh,
+        uv: map.uv,
+        outer_loop,
+        holes_ignored,
+        open_chains,
+        fallback_points,
+        dropped: planar.dropped,
+        flipped_against_normals,
+        solve: map.solve,
+        topology,
+        stage_seconds,
+    })
+}
+
+/// The unnormalized Laplacian rows of the free points (module docs, step 4) and the number of
+/// points that fell back to reciprocal kNN weights.
+fn interior_rows(
+    sample: &SurfaceSample,
+    fixed: &[bool],
+    kind: MeshlessWeights,
+) -> Result<(CsrMatrix, usize), MeshlessError> {
+    let points = sample.points();
+    let n = points.len();
+    let delaunay = match kind {
+        MeshlessWeights::Reciprocal => None,
+        _ => Some(sample.delaunay().map_err(|e| MeshlessError::InvalidParameter(e.to_string()))?),
+    };
+    let star_kind = match kind {
+        MeshlessWeights::MeanValue => WeightKind::MeanValue,
+        MeshlessWeights::ShapePreserving => WeightKind::ShapePreserving,
+        MeshlessWeights::Uniform => WeightKind::Uniform,
+        MeshlessWeights::Reciprocal => WeightKind::Reciprocal,
+    };
+    let fallbacks = std::sync::atomic::AtomicUsize::new(0);
+    let scratch = || (Vec::<Point3>::new(), Vec::<f64>::new());
+    let rows = CsrMatrix::try_from_row_fn::<_, MeshlessError, _>(n, n, scratch, |(ring, w), i, row| {
+        if fixed[i] {
+            return Ok(());
+        }
+        let centre = points[i];
+        let frame = sample.frames[i];
+        let mut star_ok = false;
+        if let Some(d) = delaunay {
+            if !d.open[i] {
+                let nb = d.of(i);
+                ring.clear();
+                ring.extend(nb.iter().map(|&j| {
+                    let v = points[j as usize] - centre;
+                    Point3::new(v.dot(frame.tangent1), v.dot(frame.tangent2), 0.0)
+                }));
+                w.clear();
+                if stencil_weights(star_kind, Point3::ZERO, ring, true, w).is_ok()
+                    && w.iter().all(|x| x.is_finite() && *x > 0.0)
+                {
+                    push_row(row, i, nb, w);
+                    star_ok = true;
+                }
+            }
+        }
+        if !star_ok {
+            // Reciprocal distances on the k nearest neighbours (exact duplicates, at distance 0,
+            // are left out: they have no finite weight).
+            if delaunay.is_some() {
+                fallbacks.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            }
+            let nb = sample.neighbourhoods.of(i);
+            let dist = sample.neighbourhoods.distances_of(i);
+            let (ids, ws): (Vec<u32>, Vec<f64>) =
+                nb.iter().zip(dist).filter(|(_, &d)| d > 0.0).map(|(&j, &d)| (j, 1.0 / d)).unzip();
+            push_row(row, i, &ids, &ws);
+        }
+        Ok(())
+    })?
+    .map_err(|e| MeshlessError::InvalidParameter(e.to_string()))?;
+    Ok((rows, fallbacks.into_inner()))
+}
+
+/// Row `i` of the unnormalized Laplacian: `Σ w` on the diagonal, `−w_j` at each neighbour.
+fn push_row(row: &mut Vec<(u32, f64)>, i: usize, neighbours: &[u32], weights: &[f64]) {
+    if neighbours.is_empty() {
+        return;
+    }
+    row.push((i as u32, weights.iter().sum()));
+    row.extend(neighbours.iter().zip(weights).map(|(&j, &w)| (j, -w)));
+}
+
+/// The loop's points in the plane of their best fit (PCA of the loop points), oriented so that
+/// the loop runs counter-clockwise.
+fn own_positions(points: &[Point3], outer: &[u32]) -> Vec<[f64; 2]> {
+    let basis = crate::boundary::classify::plane_basis(outer.iter().map(|&i| points[i as usize]));
+    let mut uv: Vec<[f64; 2]> =
+        outer.iter().map(|&i| crate::boundary::classify::project(points[i as usize], &basis)).collect();
+    let m = uv.len();
+    let area: f64 = (0..m).map(|k| uv[k][0] * uv[(k + 1) % m][1] - uv[(k + 1) % m][0] * uv[k][1]).sum();
+    if area < 0.0 {
+        for p in &mut uv {
+            p[1] = -p[1];
+        }
+    }
+    uv
+}
+
+/// The triangles whose normal `(b − a) × (c − a)` has a non-positive dot product with the sum of
+/// their vertices' normals.
+fn flipped_against(mesh: &TriMesh, normals: &[Vector3]) -> usize {
+    mesh.triangles
+        .iter()
+        .filter(|t| {
+            let [a, b, c] = t.map(|i| mesh.vertices[i as usize]);
+            let n = (b - a).cross(c - a);
+            let m: Vector3 = t.iter().map(|&i| normals[i as usize]).sum();
+            n.dot(m) <= 0.0
+        })
+        .count()
+}

@@ -1,0 +1,13 @@
+//! Interpolating triangulations of point clouds: every vertex of the output is an input point.
+//!
+//! * [`meshless`]: disc-like clouds by meshless parameterization (thesis chapter 6): the outer
+//!   boundary loop onto a convex border, every other point a convex combination of its Delaunay
+//!   neighbours, one sparse solve, and the 2D Delaunay triangulation of the parameter points
+//!   lifted to 3D.
+//! * [`planar`]: the 2D Delaunay triangulation of parameter points as index triangles.
+
+pub mod meshless;
+pub mod planar;
+
+pub use meshless::{meshless, MeshlessBorder, MeshlessError, MeshlessParams, MeshlessResult, MeshlessWeights};
+pub use planar::{delaunay_2d, PlanarError, PlanarTriangulation};
