@@ -38,6 +38,8 @@ enum Command {
     Curve(cmd::curve::CurveArgs),
     /// Boundary points and closed, ordered boundary loops of a point cloud (OBJ/PLY/JSON).
     Boundary(cmd::boundary::BoundaryArgs),
+    /// Interpolating triangulation of a point cloud (meshless parameterization for disc-like clouds).
+    Mesh(cmd::mesh::MeshArgs),
 }
 
 fn main() -> ExitCode {
@@ -81,6 +83,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Param(a) => cmd::param::run(a),
         Command::Curve(a) => cmd::curve::run(a),
         Command::Boundary(a) => cmd::boundary::run(a),
+        Command::Mesh(a) => cmd::mesh::run(a),
     }
 }
 

@@ -6,6 +6,7 @@ pub mod convert;
 pub mod curve;
 pub mod graph;
 pub mod info;
+pub mod mesh;
 pub mod normals;
 pub mod param;
 

@@ -87,7 +87,7 @@ pub enum SolverArg {
 }
 
 impl SolverArg {
-    fn choice(self) -> SolverChoice {
+    pub(crate) fn choice(self) -> SolverChoice {
         match self {
             SolverArg::Auto => SolverChoice::Auto,
             SolverArg::Cholesky => SolverChoice::Cholesky,

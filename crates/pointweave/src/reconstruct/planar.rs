@@ -7,7 +7,7 @@
 //! identical images) cannot all be vertices of a planar triangulation: the one with the smallest
 //! index is kept and the others are listed as dropped.
 
-use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
+use spade::{ConstrainedDelaunayTriangulation, DelaunayTriangulation, HasPosition, Point2, Triangulation};
 
 /// Why the triangulation could not be built.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -21,6 +21,14 @@ pub enum PlanarError {
         u: f64,
         /// Its second coordinate.
         v: f64,
+    },
+    /// A constraint loop names a point that does not exist.
+    #[error("constraint loop names point {index}, but there are only {points} points")]
+    IndexOutOfRange {
+        /// The bad index.
+        index: usize,
+        /// Number of points.
+        points: usize,
     },
     /// Fewer than three distinct positions, or all of them collinear: no triangle.
     #[error("the {distinct} distinct parameter positions span no triangle")]
@@ -40,9 +48,9 @@ pub struct PlanarTriangulation {
     pub dropped: Vec<u32>,
 }
 
-struct Vertex {
-    position: Point2<f64>,
-    index: u32,
+pub(crate) struct Vertex {
+    pub(crate) position: Point2<f64>,
+    pub(crate) index: u32,
 }
 
 impl HasPosition for Vertex {
@@ -58,54 +66,165 @@ impl HasPosition for Vertex {
 /// # Errors
 /// [`PlanarError`] for a non-finite position or fewer than three non-collinear distinct points.
 pub fn delaunay_2d(uv: &[[f64; 2]]) -> Result<PlanarTriangulation, PlanarError> {
-    let ok = |c: f64| c.is_finite() && c.abs() <= spade::MAX_ALLOWED_VALUE;
-    if let Some((point, p)) = uv.iter().enumerate().find(|(_, p)| !ok(p[0]) || !ok(p[1])) {
-        return Err(PlanarError::BadPosition { point, u: p[0], v: p[1] });
-    }
-    // Coordinates below spade's smallest allowed magnitude become 0 (its own remedy).
-    let position: Vec<Point2<f64>> = uv.iter().map(|p| spade::mitigate_underflow(Point2::new(p[0], p[1]))).collect();
-    // Duplicates: sort the indices by position, keep the first of each run.
-    let mut order: Vec<u32> = (0..uv.len() as u32).collect();
-    let key = |i: u32| position[i as usize];
-    order.sort_unstable_by(|&a, &b| {
-        let (p, q) = (key(a), key(b));
-        p.x.total_cmp(&q.x).then(p.y.total_cmp(&q.y)).then(a.cmp(&b))
-    });
-    let mut dropped = Vec::new();
-    let mut vertices = Vec::with_capacity(uv.len());
-    for (r, &i) in order.iter().enumerate() {
-        if r > 0 && key(order[r - 1]) == key(i) {
-            dropped.push(i);
-            continue;
-        }
-        vertices.push(Vertex { position: key(i), index: i });
-    }
-    dropped.sort_unstable();
-    let distinct = vertices.len();
+    let d = Distinct::new(uv)?;
+    let distinct = d.vertices.len();
     let t: DelaunayTriangulation<Vertex> =
-        DelaunayTriangulation::bulk_load(vertices).map_err(|_| PlanarError::NoTriangle { distinct })?;
-    let mut triangles: Vec<[u32; 3]> = t
-        .inner_faces()
-        .map(|f| {
-            let [a, b, c] = f.vertices().map(|v| v.data().index);
-            rotate_smallest_first([a, b, c])
-        })
-        .collect();
-    if triangles.is_empty() {
-        return Err(PlanarError::NoTriangle { distinct });
-    }
-    // spade's faces are counter-clockwise; make sure (a wrong convention here would flip every
-    // lifted triangle).
-    if let Some(&[a, b, c]) = triangles.first() {
-        let [p, q, r] = [a, b, c].map(|i| uv[i as usize]);
-        if (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]) < 0.0 {
-            for t in &mut triangles {
-                *t = rotate_smallest_first([t[0], t[2], t[1]]);
+        DelaunayTriangulation::bulk_load(d.vertices).map_err(|_| PlanarError::NoTriangle { distinct })?;
+    let triangles = counter_clockwise(uv, t.inner_faces().map(|f| f.vertices().map(|v| v.data().index)).collect())
+        .ok_or(PlanarError::NoTriangle { distinct })?;
+    Ok(PlanarTriangulation { triangles, dropped: d.dropped })
+}
+
+/// A constrained Delaunay triangulation split by its constraint loops.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ConstrainedTriangulation {
+    /// Triangles reachable from the convex hull without crossing a constraint edge (outside
+    /// every constraint loop), counter-clockwise, sorted as in [`PlanarTriangulation`].
+    pub triangles: Vec<[u32; 3]>,
+    /// The other triangles: those enclosed by constraint loops.
+    pub enclosed: Vec<[u32; 3]>,
+    /// Points left out as duplicates (see [`PlanarTriangulation::dropped`]).
+    pub dropped: Vec<u32>,
+    /// Constraint edges left out because they cross an earlier one (a loop that self-intersects
+    /// or crosses another in the plane).
+    pub conflicts: usize,
+}
+
+/// The constrained Delaunay triangulation of `uv` with the closed `loops` (input indices, each
+/// closing back to its first) as constraint edges, split into the triangles outside and inside
+/// the loops. An edge through another point is split there by spade; an edge that crosses an
+/// earlier constraint is left out and counted.
+///
+/// # Errors
+/// [`PlanarError`] as for [`delaunay_2d`], and for a loop index out of range.
+pub fn constrained_2d(uv: &[[f64; 2]], loops: &[&[u32]]) -> Result<ConstrainedTriangulation, PlanarError> {
+    let d = Distinct::new(uv)?;
+    let distinct = d.vertices.len();
+    let mut edges = Vec::new();
+    for l in loops {
+        let m = l.len();
+        for k in 0..m {
+            let (a, b) = (l[k] as usize, l[(k + 1) % m] as usize);
+            if a >= uv.len() || b >= uv.len() {
+                return Err(PlanarError::IndexOutOfRange { index: a.max(b), points: uv.len() });
+            }
+            let (a, b) = (d.slot[a] as usize, d.slot[b] as usize);
+            if a != b {
+                edges.push([a, b]);
             }
         }
     }
+    let mut conflicts = 0;
+    let cdt: ConstrainedDelaunayTriangulation<Vertex> =
+        ConstrainedDelaunayTriangulation::try_bulk_load_cdt(d.vertices, edges, |_| conflicts += 1)
+            .map_err(|_| PlanarError::NoTriangle { distinct })?;
+    let outside = reachable_from_hull(&cdt);
+    let (mut out, mut enclosed) = (Vec::new(), Vec::new());
+    for f in cdt.inner_faces() {
+        let t = f.vertices().map(|v| v.data().index);
+        if outside[f.fix().index()] {
+            out.push(t);
+        } else {
+            enclosed.push(t);
+        }
+    }
+    let all = out.len() + enclosed.len();
+    let triangles = counter_clockwise(uv, out).unwrap_or_default();
+    let enclosed = counter_clockwise(uv, enclosed).unwrap_or_default();
+    if all == 0 {
+        return Err(PlanarError::NoTriangle { distinct });
+    }
+    Ok(ConstrainedTriangulation { triangles, enclosed, dropped: d.dropped, conflicts })
+}
+
+/// For every face of `cdt` (by face index), whether it is reached from the faces on the convex
+/// hull through edges that are not constraints (the outer face itself counts as reached).
+pub(crate) fn reachable_from_hull<V: HasPosition<Scalar = f64>>(
+    cdt: &ConstrainedDelaunayTriangulation<V>,
+) -> Vec<bool> {
+    let mut reached = vec![false; cdt.num_all_faces()];
+    let mut stack = Vec::new();
+    for f in cdt.inner_faces() {
+        let on_hull = f.adjacent_edges().iter().any(|e| e.rev().face().is_outer() && !e.is_constraint_edge());
+        if on_hull {
+            reached[f.fix().index()] = true;
+            stack.push(f.fix());
+        }
+    }
+    if let Some(outer) = cdt.all_faces().find(|f| f.is_outer()) {
+        reached[outer.fix().index()] = true;
+    }
+    while let Some(h) = stack.pop() {
+        for e in cdt.face(h).adjacent_edges() {
+            if e.is_constraint_edge() {
+                continue;
+            }
+            if let Some(g) = e.rev().face().as_inner() {
+                if !reached[g.fix().index()] {
+                    reached[g.fix().index()] = true;
+                    stack.push(g.fix());
+                }
+            }
+        }
+    }
+    reached
+}
+
+/// The distinct positions of `uv` as spade vertices (module docs for the duplicate rule).
+struct Distinct {
+    vertices: Vec<Vertex>,
+    /// Position in `vertices` of every input point (of the kept copy for a dropped duplicate).
+    slot: Vec<u32>,
+    dropped: Vec<u32>,
+}
+
+impl Distinct {
+    fn new(uv: &[[f64; 2]]) -> Result<Self, PlanarError> {
+        let ok = |c: f64| c.is_finite() && c.abs() <= spade::MAX_ALLOWED_VALUE;
+        if let Some((point, p)) = uv.iter().enumerate().find(|(_, p)| !ok(p[0]) || !ok(p[1])) {
+            return Err(PlanarError::BadPosition { point, u: p[0], v: p[1] });
+        }
+        // Coordinates below spade's smallest allowed magnitude become 0 (its own remedy).
+        let position: Vec<Point2<f64>> =
+            uv.iter().map(|p| spade::mitigate_underflow(Point2::new(p[0], p[1]))).collect();
+        // Duplicates: sort the indices by position, keep the first of each run.
+        let mut order: Vec<u32> = (0..uv.len() as u32).collect();
+        let key = |i: u32| position[i as usize];
+        order.sort_unstable_by(|&a, &b| {
+            let (p, q) = (key(a), key(b));
+            p.x.total_cmp(&q.x).then(p.y.total_cmp(&q.y)).then(a.cmp(&b))
+        });
+        let mut dropped = Vec::new();
+        let mut vertices = Vec::with_capacity(uv.len());
+        let mut slot = vec![0u32; uv.len()];
+        for (r, &i) in order.iter().enumerate() {
+            if r > 0 && key(order[r - 1]) == key(i) {
+                dropped.push(i);
+                slot[i as usize] = vertices.len() as u32 - 1;
+                continue;
+            }
+            slot[i as usize] = vertices.len() as u32;
+            vertices.push(Vertex { position: key(i), index: i });
+        }
+        dropped.sort_unstable();
+        Ok(Distinct { vertices, slot, dropped })
+    }
+}
+
+/// The triangles rotated smallest index first and sorted, made counter-clockwise in `uv` (spade's
+/// faces are; a wrong convention here would flip every lifted triangle, so it is checked on the
+/// first). `None` when there are none.
+fn counter_clockwise(uv: &[[f64; 2]], faces: Vec<[u32; 3]>) -> Option<Vec<[u32; 3]>> {
+    let mut triangles: Vec<[u32; 3]> = faces.into_iter().map(rotate_smallest_first).collect();
+    let &[a, b, c] = triangles.first()?;
+    let [p, q, r] = [a, b, c].map(|i| uv[i as usize]);
+    if (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]) < 0.0 {
+        for t in &mut triangles {
+            *t = rotate_smallest_first([t[0], t[2], t[1]]);
+        }
+    }
     triangles.sort_unstable();
-    Ok(PlanarTriangulation { triangles, dropped })
+    Some(triangles)
 }
 
 /// The cyclic rotation of `t` that starts at its smallest index (orientation kept).
@@ -140,6 +259,22 @@ mod tests {
         let t = delaunay_2d(&uv).unwrap();
         assert_eq!(t.dropped, vec![3, 4]);
         assert_eq!(t.triangles, vec![[0, 1, 2]]);
+    }
+
+    #[test]
+    fn constraint_loops_split_inside_from_outside() {
+        // A square with a square hole: 8 triangles in the ring, 2 enclosed by the hole loop.
+        let uv = [[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0], [1.0, 1.0], [3.0, 1.0], [3.0, 3.0], [1.0, 3.0]];
+        let hole: &[u32] = &[4, 7, 6, 5];
+        let t = constrained_2d(&uv, &[hole]).unwrap();
+        assert_eq!((t.triangles.len(), t.enclosed.len(), t.conflicts), (8, 2, 0));
+        let ring: f64 = t.triangles.iter().map(|&f| area(&uv, f)).sum();
+        assert!((ring - 12.0).abs() < 1e-12 && t.triangles.iter().all(|&f| area(&uv, f) > 0.0));
+        // Without the loop, nothing is enclosed; a crossing loop is counted as a conflict.
+        assert_eq!(constrained_2d(&uv, &[]).unwrap().enclosed.len(), 0);
+        let bow: &[u32] = &[4, 6, 5, 7];
+        assert!(constrained_2d(&uv, &[bow]).unwrap().conflicts > 0);
+        assert!(matches!(constrained_2d(&uv, &[&[0, 9, 1]]), Err(PlanarError::IndexOutOfRange { index: 9, .. })));
     }
 
     #[test]

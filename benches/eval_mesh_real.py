@@ -1,0 +1,405 @@
+#!/usr/bin/env python3
+"""Score `pointweave mesh` on clouds made of the vertices of real meshes with boundaries.
+
+    eval_mesh_real.py [--data DATA] [--pointweave BIN] [--work DIR] [--normals given|estimated|both]
+                      [--models a,b,...] [--method auto|meshless] [--threads 2] [--timeout 300]
+                      [--json results.json] [--peers] [--peers-dir DIR] [--cgal-bin DIR]
+
+DATA (default /work/data) is the folder of ../shared/data/get-data.sh. The models are DISC (one
+boundary loop) and MULTI (several loops) of eval_boundary_real.py, whose readers and cloud
+construction are reused: the cloud is the mesh's referenced vertices, written as binary PLY
+x y z (estimated normals) or x y z nx ny nz (given: area-weighted vertex normals of the mesh,
+normalised). For each cloud:
+
+* `pointweave mesh CLOUD.ply -o OUT.ply --json -q -j THREADS` (timeout per run), keeping the exit
+  status, the first stderr line on failure and the JSON report (topology, points used / dropped,
+  holes_ignored, flipped_against_normals, solver, stages, timings);
+* the output is scored against the original mesh with the shared metrics
+  (`../shared/peers/metrics.py mesh OUT --ref MESH.off --json M.json --no-selfint`): distances are
+  fractions of the reference bbox diagonal, shown in % of it;
+* disc criteria (DISC models only; MULTI rows are reported, their criterion belongs to a later
+  method): edge- and vertex-manifold, exactly one boundary loop, Euler characteristic 1, all
+  points used, flipped_against_normals == 0, Hausdorff <= 1 % of the diagonal.
+
+With --peers the given-normals clouds also go to Open3D ball pivoting (radii 1.5s, 3s, 6s), PCL
+greedy projection (radius 2 r20, mu 2.5) and CGAL advancing front (points only), with the
+parameters and spacing statistics of ../shared/peers/bench.py (s = mean 1-NN distance, r20 = mean
+distance to the 20th neighbour). Like bench.py, the peers read float32 PLY copies of the cloud
+(pcl_ply2pcd keeps doubles as 8-byte fields, which pcl_gp3_surface then fails to match). Their
+outputs are scored with the same metrics.py call; "points used" = referenced output vertices.
+
+Everything is written to --work (default /tmp/eval_mesh); the raw numbers go to --json (default
+WORK/results.<normals>[.peers].json). Run one heavy process at a time: the runs are sequential.
+"""
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from eval_boundary_real import DISC, MULTI, boundary_loops, read_off, vertex_normals, write_ply  # noqa: E402
+
+RADII = (1.5, 3.0, 6.0)  # ball pivoting radii, multiples of s (bench.py o3d_bpa)
+GP3_RADIUS, GP3_MU = 2.0, 2.5  # greedy projection radius in r20, mu (bench.py pcl_gp3)
+
+
+def run(cmd, timeout):
+    """Run cmd in its own process group (killed as a whole on timeout)."""
+    t0 = time.time()
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        out, err = p.communicate(timeout=timeout)
+        rc = p.returncode
+    except subprocess.TimeoutExpired:
+        os.killpg(p.pid, signal.SIGKILL)
+        out, err = p.communicate()
+        rc = None
+    return {"rc": rc, "wall_s": time.time() - t0, "stdout": out, "stderr": err}
+
+
+def first_line(text):
+    lines = [l.strip() for l in (text or "").splitlines() if l.strip()]
+    return lines[0] if lines else ""
+
+
+def score(out, ref, args, tag):
+    """metrics.py mesh OUT --ref REF --json M.json --no-selfint; the dict it writes."""
+    mj = out + ".metrics.json"
+    if os.path.exists(mj):
+        os.remove(mj)
+    r = run([sys.executable, os.path.join(args.peers_dir, "metrics.py"), "mesh", out, "--ref", ref,
+             "--json", mj, "--no-selfint"], 3600)
+    if r["rc"] != 0 or not os.path.exists(mj):
+        print("  %s: metrics failed: %s" % (tag, first_line(r["stderr"])), file=sys.stderr)
+        return {"error": "metrics failed: " + first_line(r["stderr"])}
+    return json.load(open(mj))
+
+
+def load_cloud(path):
+    """Referenced vertices of the mesh, its faces renumbered, unit area-weighted vertex normals."""
+    v, faces = read_off(path)
+    used = sorted({i for f in faces for i in f})
+    remap = {old: new for new, old in enumerate(used)}
+    faces = [[remap[i] for i in f] for f in faces]
+    v = v[used]
+    n = vertex_normals(v, faces)
+    ln = np.linalg.norm(n, axis=1, keepdims=True)
+    ln[ln == 0] = 1
+    return v, faces, n / ln
+
+
+def read_ply_vertices(path):
+    """Vertex x, y, z of a binary little-endian PLY (the properties of the element as declared)."""
+    types = {"char": "i1", "uchar": "u1", "short": "<i2", "ushort": "<u2", "int": "<i4", "uint": "<u4",
+             "float": "<f4", "double": "<f8", "int8": "i1", "uint8": "u1", "int16": "<i2", "uint16": "<u2",
+             "int32": "<i4", "uint32": "<u4", "float32": "<f4", "float64": "<f8"}
+    with open(path, "rb") as f:
+        head = []
+        while True:
+            line = f.readline().decode("ascii", "replace").strip()
+            head.append(line)
+            if line == "end_header" or not line:
+                break
+        if "format binary_little_endian 1.0" not in head:
+            return None
+        props, n, cur = [], 0, None
+        for line in head:
+            t = line.split()
+            if t[:1] == ["element"]:
+                cur = t[1]
+                if cur == "vertex":
+                    n = int(t[2])
+            elif t[:1] == ["property"] and cur == "vertex":
+                if t[1] == "list":
+                    return None
+                props.append((t[2], types[t[1]]))
+        a = np.frombuffer(f.read(n * np.dtype(props).itemsize), dtype=props, count=n)
+    return np.stack([a["x"], a["y"], a["z"]], 1).astype(float)
+
+
+def ours(model, mode, v, n, ref, args):
+    stem = os.path.join(args.work, "%s.%s" % (model.replace("^", "_"), mode))
+    cloud, out = stem + ".ply", stem + ".out.ply"
+    write_ply(cloud, v, n if mode == "given" else None)
+    if os.path.exists(out):
+        os.remove(out)
+    cmd = [args.pointweave, "mesh", cloud, "-o", out, "--json", "-q", "-j", str(args.threads)]
+    if args.method:
+        cmd += ["--method", args.method]
+    r = run(cmd, args.timeout)
+    row = {"model": model, "normals": mode, "set": "disc" if model in DISC else "multi", "points": len(v),
+           "cmd": " ".join(cmd), "rc": r["rc"], "wall_s": r["wall_s"]}
+    if r["rc"] is None:
+        row["error"] = "timeout (%d s)" % args.timeout
+        return row
+    if r["rc"] != 0:
+        row["error"] = "rc=%d: %s" % (r["rc"], first_line(r["stderr"]))
+        return row
+    try:
+        rep = json.loads(r["stdout"])
+    except ValueError:
+        row["error"] = "no JSON report on stdout: " + first_line(r["stdout"] or r["stderr"])
+        return row
+    row["report"] = rep
+    row["total_s"] = sum(x for x in rep.get("timings", {}).values() if isinstance(x, (int, float)))
+    ov = read_ply_vertices(out)
+    row["vertices_are_input"] = bool(ov is not None and ov.shape == v.shape and np.array_equal(ov, v))
+    row["m"] = score(out, ref, args, "%s/%s" % (model, mode))
+    return row
+
+
+def disc_checks(row):
+    """Failed disc criteria (empty list = PASS)."""
+    if "error" in row:
+        return ["run"]
+    t, rep, m = row["report"]["topology"], row["report"], row["m"]
+    failed = []
+    if not (t.get("edge_manifold") and t.get("vertex_manifold")):
+        failed.append("manifold")
+    if t.get("boundary_loops") != 1:
+        failed.append("loops")
+    if t.get("euler_characteristic") != 1:
+        failed.append("chi")
+    if rep.get("points_used") != row["points"] or rep.get("points_dropped"):
+        failed.append("points")
+    if rep.get("flipped_against_normals") != 0:
+        failed.append("flipped")
+    if m.get("hausdorff") is None or m["hausdorff"] > 0.01:
+        failed.append("H")
+    return failed
+
+
+# ----------------------------------------------------------------------------- peers
+def spacing_stats(V, seed=0):
+    """bench.py spacing_stats: s = mean 1-NN distance, r20 = mean distance to the 20th neighbour."""
+    rng = np.random.default_rng(seed)
+    idx = rng.choice(len(V), min(len(V), 50000), replace=False)
+    d, _ = cKDTree(V).query(V[idx], k=41)
+    return {"s": float(d[:, 1].mean()), "r20": float(d[:, 20].mean())}
+
+
+def write_ply_f32(path, pts, normals=None):
+    cols = pts if normals is None else np.hstack([pts, normals])
+    props = ["x", "y", "z"] + ([] if normals is None else ["nx", "ny", "nz"])
+    header = "ply\nformat binary_little_endian 1.0\nelement vertex %d\n" % len(pts)
+    header += "".join("property float %s\n" % p for p in props) + "end_header\n"
+    with open(path, "wb") as f:
+        f.write(header.encode())
+        f.write(np.ascontiguousarray(cols, dtype="<f4").tobytes())
+
+
+def core_seconds(peer, log, out):
+    """The tool's own timing: JSON line on stderr (Open3D core_s, CGAL total_s), PCL's OUT.time."""
+    if peer == "pcl_gp3":
+        try:
+            for line in open(out + ".time"):
+                if "Elapsed (wall clock)" in line:
+                    sec = 0.0
+                    for p in line.split("):")[-1].strip().split(":"):
+                        sec = sec * 60 + float(p)
+                    return sec
+        except FileNotFoundError:
+            return None
+        return None
+    for line in log.splitlines():
+        line = line.strip()
+        if line.startswith("{") and ("core_s" in line or "total_s" in line):
+            try:
+                j = json.loads(line)
+                return j.get("core_s", j.get("total_s"))
+            except ValueError:
+                pass
+    return None
+
+
+def referenced_vertices(path, peers_dir):
+    sys.path.insert(0, peers_dir)
+    import meshkit as mk
+    g = mk.load(path)
+    return 0 if g.F is None or len(g.F) == 0 else int(len(np.unique(g.F)))
+
+
+def peers(model, v, n, ref, args):
+    stem = os.path.join(args.work, model.replace("^", "_"))
+    inp, pts = stem + ".f32.ply", stem + ".f32.pts.ply"
+    write_ply_f32(inp, v, n)
+    write_ply_f32(pts, v)
+    st = spacing_stats(v)
+    radii = ",".join("%.6g" % (k * st["s"]) for k in RADII)
+    table = [
+        ("o3d_bpa", "ply", [sys.executable, os.path.join(args.peers_dir, "run_open3d.py"), "bpa", inp, "{out}",
+                            "--radii", radii]),
+        ("pcl_gp3", "ply", [os.path.join(args.peers_dir, "run_pcl.sh"), "gp3", inp, "{out}",
+                            "radius", "%.6g" % (GP3_RADIUS * st["r20"]), "mu", "%g" % GP3_MU]),
+        ("cgal_afront", "off", [os.path.join(args.cgal_bin, "cgal_afront"), pts, "{out}"]),
+    ]
+    rows = []
+    for peer, ext, tmpl in table:
+        out = "%s.%s.%s" % (stem, peer, ext)
+        for f in (out, out + ".time"):
+            if os.path.exists(f):
+                os.remove(f)
+        cmd = [out if a == "{out}" else a for a in tmpl]
+        r = run(cmd, args.timeout)
+        row = {"model": model, "peer": peer, "set": "disc" if model in DISC else "multi", "points": len(v),
+               "cmd": " ".join(cmd), "rc": r["rc"], "wall_s": r["wall_s"], "spacing": st}
+        log = (r["stdout"] or "") + (r["stderr"] or "")
+        with open(out + ".log", "w") as f:
+            f.write(log)
+        row["core_s"] = core_seconds(peer, log, out)
+        if r["rc"] is None:
+            row["error"] = "timeout (%d s)" % args.timeout
+        elif r["rc"] != 0 or not os.path.exists(out):
+            row["error"] = "rc=%d: %s" % (r["rc"], first_line(r["stderr"]))
+        else:
+            row["points_used"] = referenced_vertices(out, args.peers_dir)
+            row["m"] = score(out, ref, args, "%s/%s" % (model, peer))
+        rows.append(row)
+        print("  %s %s: %s %.1f s" % (model, peer, row.get("error", "ok"), r["wall_s"]), file=sys.stderr, flush=True)
+    return rows
+
+
+# ----------------------------------------------------------------------------- tables
+def pct(x, nd):
+    return "–" if x is None else ("%." + str(nd) + "f") % (100 * x)
+
+
+def flip_ref(m):
+    """flipped_vs_ref_frac in %, * when the largest component is globally inverted (a convention)."""
+    return pct(m.get("flipped_vs_ref_frac"), 2) + ("*" if m.get("largest_component_inverted") else "")
+
+
+def yn(a, b):
+    return "%s/%s" % ("y" if a else "n", "y" if b else "n")
+
+
+OURS_COLS = ["model", "normals", "points", "ref loops", "loops", "χ", "manifold e/v", "used / dropped",
+             "holes ignored", "flip ours", "flip ref %", "H %", "out→ref %", "ref→out %", "time s", "disc"]
+PEER_COLS = ["model", "peer", "points", "ref loops", "loops", "χ", "manifold e/v", "used", "flip ref %", "H %",
+             "out→ref %", "ref→out %", "time s", "core s"]
+
+
+def md_row(cells, ncols):
+    cells = [str(c) for c in cells]
+    return "| " + " | ".join(cells[:-1] + [""] * (ncols - len(cells)) + cells[-1:]) + " |"
+
+
+TEXT_COLS = {"model", "normals", "peer", "manifold e/v", "disc"}  # left-aligned, the others are numbers
+
+
+def md_head(cols):
+    return "| %s |\n|%s|" % (" | ".join(cols), "|".join("---" if c in TEXT_COLS else "---:" for c in cols))
+
+
+def metric_cells(m):
+    return [m.get("boundary_loops"), m.get("euler_characteristic")]
+
+
+def ours_line(r):
+    head = [r["model"], r["normals"], r["points"], r["ref_loops"]]
+    if "error" in r:
+        return md_row(head + ["error: " + r["error"][:100], "FAIL (run)" if r["set"] == "disc" else "–"],
+                      len(OURS_COLS))
+    rep, t, m = r["report"], r["report"]["topology"], r["m"]
+    verdict = "–"
+    if r["set"] == "disc":
+        failed = disc_checks(r)
+        verdict = "PASS" if not failed else "FAIL (%s)" % ", ".join(failed)
+    notes = [] if r["vertices_are_input"] else ["vertices != input"]
+    if "error" in m:
+        notes.append(m["error"][:60])
+    elif metric_cells(m) != [t.get("boundary_loops"), t.get("euler_characteristic")]:
+        notes.append("metrics: %s loops, χ %s" % tuple(metric_cells(m)))
+    if notes:
+        verdict += " [%s]" % "; ".join(notes)
+    return md_row(head + [
+        t.get("boundary_loops"), t.get("euler_characteristic"), yn(t.get("edge_manifold"), t.get("vertex_manifold")),
+        "%s / %s" % (rep.get("points_used"), rep.get("points_dropped")), rep.get("holes_ignored"),
+        rep.get("flipped_against_normals"), flip_ref(m), pct(m.get("hausdorff"), 3),
+        pct(m.get("d_out_ref_mean"), 4), pct(m.get("d_ref_out_mean"), 4), "%.3f" % r["total_s"], verdict],
+        len(OURS_COLS))
+
+
+def peer_line(r):
+    head = [r["model"], r["peer"], r["points"], r["ref_loops"]]
+    tail = ["%.2f" % r["wall_s"], "–" if r["core_s"] is None else "%.2f" % r["core_s"]]
+    m = r.get("m", {})
+    if "error" in r or "error" in m or "F" not in m:
+        return md_row(head + ["error: " + r.get("error", m.get("error", "no faces"))[:100]] + [""] * 7 + tail,
+                      len(PEER_COLS))
+    return md_row(head + metric_cells(m) + [
+        yn(m.get("edge_manifold"), m.get("vertex_manifold")), r["points_used"], flip_ref(m),
+        pct(m.get("hausdorff"), 3), pct(m.get("d_out_ref_mean"), 4), pct(m.get("d_ref_out_mean"), 4)] + tail,
+        len(PEER_COLS))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--data", default="/work/data")
+    ap.add_argument("--pointweave", default="/work/pw-bin/pointweave")
+    ap.add_argument("--work", default="/tmp/eval_mesh")
+    ap.add_argument("--normals", choices=["given", "estimated", "both"], default="both")
+    ap.add_argument("--models", default=None, help="comma-separated subset (default: DISC + MULTI)")
+    ap.add_argument("--method", choices=["auto", "meshless"], default=None, help="passed to pointweave mesh")
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--timeout", type=int, default=300, help="seconds per run (ours and each peer)")
+    ap.add_argument("--json", default=None)
+    ap.add_argument("--peers", action="store_true", help="also run the peers on the given-normals clouds")
+    ap.add_argument("--peers-dir", default="/work/shared/peers")
+    ap.add_argument("--cgal-bin", default="/work/peers-build/cgal")
+    args = ap.parse_args()
+    os.makedirs(args.work, exist_ok=True)
+    models = args.models.split(",") if args.models else DISC + MULTI
+    modes = ["given", "estimated"] if args.normals == "both" else [args.normals]
+    json_path = args.json or os.path.join(args.work, "results.%s%s.json" % (args.normals, ".peers" if args.peers else ""))
+    t_start = time.time()
+    rows, prow, ref_loops = [], [], {}
+    for model in models:
+        ref = os.path.join(args.data, "cgal/data/meshes/%s.off" % model)
+        v, faces, n = load_cloud(ref)
+        ref_loops[model] = len(boundary_loops(faces))
+        for mode in modes:
+            r = ours(model, mode, v, n, ref, args)
+            r["ref_loops"] = ref_loops[model]
+            rows.append(r)
+            print("  %s %s: %s %.1f s" % (model, mode, r.get("error", "ok"), r["wall_s"]), file=sys.stderr, flush=True)
+        if args.peers:
+            for r in peers(model, v, n, ref, args):
+                r["ref_loops"] = ref_loops[model]
+                prow.append(r)
+
+    print("## pointweave mesh\n")
+    print("Distances in % of the reference bbox diagonal; H = two-sided Hausdorff, out→ref / ref→out = mean "
+          "distances; flip ours = flipped_against_normals (faces), flip ref = flipped_vs_ref_frac (%, * = largest "
+          "component inverted); "
+          "e/v manifold; time = sum of the report's timings (s). Disc criteria: manifold, 1 loop, χ = 1, "
+          "all points used, flip ours = 0, H ≤ 1 %.\n")
+    print(md_head(OURS_COLS))
+    for r in rows:
+        print(ours_line(r))
+    disc_rows = [r for r in rows if r["set"] == "disc"]
+    npass = sum(not disc_checks(r) for r in disc_rows)
+    print("\n%d of %d DISC runs pass the disc criteria" % (npass, len(disc_rows)))
+    if args.peers:
+        print("\n## peers (given-normals clouds)\n")
+        print("Same metrics; used = referenced output vertices; time = wall clock of the whole process (s), "
+              "core = the tool's own timing.\n")
+        print(md_head(PEER_COLS))
+        for r in prow:
+            print(peer_line(r))
+    wall = time.time() - t_start
+    print("\nwall time %.1f s" % wall)
+    with open(json_path, "w") as f:
+        json.dump({"args": vars(args), "wall_s": wall, "ours": rows, "peers": prow}, f, indent=1,
+                  default=lambda o: o.item() if hasattr(o, "item") else str(o))
+    print("raw numbers: %s" % json_path)
+
+
+if __name__ == "__main__":
+    main()
