@@ -4,10 +4,14 @@
 //!   boundary loop onto a convex border, every other point a convex combination of its Delaunay
 //!   neighbours, one sparse solve, and the 2D Delaunay triangulation of the parameter points
 //!   lifted to 3D.
-//! * [`planar`]: the 2D Delaunay triangulation of parameter points as index triangles.
+//! * [`planar`]: the 2D (constrained) Delaunay triangulation of parameter points as index
+//!   triangles.
+//! * [`weatherill_hassan`]: virtual points filling a polygon at its boundary's spacing.
 
 pub mod meshless;
 pub mod planar;
+pub mod weatherill_hassan;
 
 pub use meshless::{meshless, MeshlessBorder, MeshlessError, MeshlessParams, MeshlessResult, MeshlessWeights};
-pub use planar::{delaunay_2d, PlanarError, PlanarTriangulation};
+pub use planar::{constrained_2d, delaunay_2d, ConstrainedTriangulation, PlanarError, PlanarTriangulation};
+pub use weatherill_hassan::{fill_polygon, FillError, FillParams, PolygonFill};
