@@ -482,6 +482,8 @@ struct Thinning<'a> {
 /// 0.12 → 0.90–0.97 / 0.943, 0.13 → 0.88–0.95 / 0.958, 0.15 → 0.84–0.92 / 0.982, 0.3 → 0.76–0.81 /
 /// 0.993.
 const BAND_OFFSET: f64 = 0.13;
+/// Longest step, relative to the loop's median step, that dropping a vertex may create.
+const BAND_MAX_STEP: f64 = 2.0;
 /// Thinning passes at most.
 const BAND_PASSES: usize = 8;
 
@@ -506,7 +508,7 @@ impl Thinning<'_> {
                 let (u, v, w) = (b[vertices[iu] as usize], b[vertices[i] as usize], b[vertices[iw] as usize]);
                 let uw = w - u;
                 let len = uw.length();
-                if len == 0.0 || len > 3.0 * median {
+                if len == 0.0 || len > BAND_MAX_STEP * median {
                     continue;
                 }
                 // Towards the surface: the centroid of v's neighbours that are not boundary points.

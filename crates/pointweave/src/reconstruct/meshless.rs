@@ -29,7 +29,9 @@
 //! 6. **Triangulation**: the 2D Delaunay triangulation of all parameter points
 //!    (`reconstruct::planar`), whose connectivity is the 3D mesh. It is planar by construction,
 //!    so the mesh is a disc whatever the parameterization; a poor parameterization shows as long
-//!    triangles and as triangles flipped against the normals, which are counted.
+//!    triangles and as diagonals folded against the normals. Those are repaired by
+//!    normal-guided edge flips (`reconstruct::flips`; they keep every vertex and the boundary),
+//!    and what remains flipped is counted.
 //!
 //! Output vertices are the input points in input order; points with exactly the same parameter
 //! position as an earlier one (exact 3D duplicates) cannot be vertices and are listed as dropped.
@@ -46,6 +48,7 @@ use crate::mesh::{topology_report, MeshError, TopologyReport};
 use crate::normals::NormalsError;
 use crate::param::{border_positions, convex_combination_map_from_rows, BorderError, BorderShape, ParamError, Spacing};
 use crate::progress::Progress;
+use crate::reconstruct::flips::flip_to_normals;
 use crate::reconstruct::planar::{delaunay_2d, PlanarError};
 use crate::surface::SurfaceSample;
 use crate::types::{Point3, TriMesh, Vector3};
@@ -103,6 +106,9 @@ pub struct MeshlessParams {
     pub boundary: BoundaryParams,
     /// The linear solver (default automatic, with the default memory budget).
     pub solver: SolverParams,
+    /// Repair diagonals that fold against the normals by edge flips (`reconstruct::flips`).
+    /// Default `true`; `false` gives the thesis's plain planar triangulation.
+    pub normal_flips: bool,
 }
 
 impl Default for MeshlessParams {
@@ -114,6 +120,7 @@ impl Default for MeshlessParams {
             spacing: Spacing::ChordLength,
             boundary: BoundaryParams::default(),
             solver: crate::param::ConvexMapParams::default().solver,
+            normal_flips: true,
         }
     }
 }
@@ -190,13 +197,15 @@ pub struct MeshlessResult {
     pub fallback_points: usize,
     /// Points left out of the mesh (same parameter position as an earlier point), ascending.
     pub dropped: Vec<u32>,
-    /// Triangles whose normal points against their vertices' normals.
+    /// Triangles whose normal points against their vertices' normals (after the flips).
     pub flipped_against_normals: usize,
+    /// Edges flipped to agree with the normals ([`MeshlessParams::normal_flips`]).
+    pub edge_flips: usize,
     /// The linear solve.
     pub solve: SolverReport,
     /// Topology of the output (the `pointweave check` report).
     pub topology: TopologyReport,
-    /// Wall time per stage, seconds: normals, boundary, weights, solve, triangulation, check.
+    /// Wall time per stage, seconds: normals, boundary, weights, solve, triangulation, flips, check.
     pub stage_seconds: Vec<(&'static str, f64)>,
 }
 
@@ -212,34 +221,16 @@ pub fn meshless(
     params: &MeshlessParams,
     progress: &dyn Progress,
 ) -> Result<MeshlessResult, MeshlessError> {
-    if params.k < 3 {
-        return Err(MeshlessError::InvalidParameter(format!("k must be at least 3, got {}", params.k)));
-    }
     let mut stage_seconds = Vec::new();
-    let sample = SurfaceSample::build(points, normals, params.k, progress)?;
-    stage_seconds.push(("normals", sample.seconds));
+    let prepared = prepare(points, normals, params, progress, &mut stage_seconds)?;
     let mut clock = Instant::now();
     let mut lap = |name: &'static str, stages: &mut Vec<(&'static str, f64)>| {
         stages.push((name, clock.elapsed().as_secs_f64()));
         clock = Instant::now();
     };
-    let boundary = boundary_loops_on(&sample, &params.boundary)?;
-    let closed: Vec<&crate::boundary::BoundaryLoop> = boundary.loops.iter().filter(|l| l.closed).collect();
-    let open_chains = boundary.loops.len() - closed.len();
-    let outer = closed
-        .iter()
-        .find(|l| l.kind == LoopKind::Outer)
-        .or_else(|| closed.iter().max_by(|a, b| a.length.total_cmp(&b.length)))
-        .ok_or(MeshlessError::NoBoundary { open_chains })?;
-    let outer_loop = outer.indices.clone();
-    let holes_ignored = closed.len() - 1;
-    lap("boundary", &mut stage_seconds);
-
-    let positions = match params.border {
-        MeshlessBorder::Circle => border_positions(points, &outer_loop, BorderShape::Circle, params.spacing)?,
-        MeshlessBorder::Square => border_positions(points, &outer_loop, BorderShape::Square, params.spacing)?,
-        MeshlessBorder::Own => own_positions(points, &outer_loop),
-    };
+    let Prepared { sample, outer_loop, holes, open_chains } = prepared;
+    let holes_ignored = holes.len();
+    let positions = border(points, &outer_loop, params)?;
     let mut fixed = vec![false; points.len()];
     for &i in &outer_loop {
         fixed[i as usize] = true;
@@ -249,8 +240,10 @@ pub fn meshless(
     let map = convex_combination_map_from_rows(&rows, &outer_loop, &positions, &params.solver)?;
     lap("solve", &mut stage_seconds);
     let planar = delaunay_2d(&map.uv)?;
-    let mesh = TriMesh { vertices: points.to_vec(), triangles: planar.triangles };
+    let mut mesh = TriMesh { vertices: points.to_vec(), triangles: planar.triangles };
     lap("triangulation", &mut stage_seconds);
+    let edge_flips = if params.normal_flips { flip_to_normals(&mut mesh, &sample.normals) } else { 0 };
+    lap("flips", &mut stage_seconds);
     let flipped_against_normals = flipped_against(&mesh, &sample.normals);
     let topology = topology_report(&mesh)?;
     lap("check", &mut stage_seconds);
@@ -263,15 +256,69 @@ pub fn meshless(
         fallback_points,
         dropped: planar.dropped,
         flipped_against_normals,
+        edge_flips,
         solve: map.solve,
         topology,
         stage_seconds,
     })
 }
 
+/// The sample and the boundary loops of a cloud to be triangulated through a parameterization.
+pub(crate) struct Prepared {
+    /// Neighbourhoods, normals, frames.
+    pub sample: SurfaceSample,
+    /// The outer loop (module docs, step 2).
+    pub outer_loop: Vec<u32>,
+    /// The other closed loops.
+    pub holes: Vec<Vec<u32>>,
+    /// Open chains found.
+    pub open_chains: usize,
+}
+
+/// Steps 1 and 2 of the module docs, appending `normals` and `boundary` to `stages`.
+pub(crate) fn prepare(
+    points: &[Point3],
+    normals: Option<&[Vector3]>,
+    params: &MeshlessParams,
+    progress: &dyn Progress,
+    stages: &mut Vec<(&'static str, f64)>,
+) -> Result<Prepared, MeshlessError> {
+    if params.k < 3 {
+        return Err(MeshlessError::InvalidParameter(format!("k must be at least 3, got {}", params.k)));
+    }
+    let sample = SurfaceSample::build(points, normals, params.k, progress)?;
+    stages.push(("normals", sample.seconds));
+    let clock = Instant::now();
+    let boundary = boundary_loops_on(&sample, &params.boundary)?;
+    let closed: Vec<&crate::boundary::BoundaryLoop> = boundary.loops.iter().filter(|l| l.closed).collect();
+    let open_chains = boundary.loops.len() - closed.len();
+    let outer = closed
+        .iter()
+        .position(|l| l.kind == LoopKind::Outer)
+        .or_else(|| (0..closed.len()).max_by(|&a, &b| closed[a].length.total_cmp(&closed[b].length)))
+        .ok_or(MeshlessError::NoBoundary { open_chains })?;
+    let outer_loop = closed[outer].indices.clone();
+    let holes = (0..closed.len()).filter(|&i| i != outer).map(|i| closed[i].indices.clone()).collect();
+    stages.push(("boundary", clock.elapsed().as_secs_f64()));
+    Ok(Prepared { sample, outer_loop, holes, open_chains })
+}
+
+/// Step 3: the border positions of the outer loop.
+pub(crate) fn border(
+    points: &[Point3],
+    outer_loop: &[u32],
+    params: &MeshlessParams,
+) -> Result<Vec<[f64; 2]>, MeshlessError> {
+    Ok(match params.border {
+        MeshlessBorder::Circle => border_positions(points, outer_loop, BorderShape::Circle, params.spacing)?,
+        MeshlessBorder::Square => border_positions(points, outer_loop, BorderShape::Square, params.spacing)?,
+        MeshlessBorder::Own => own_positions(points, outer_loop),
+    })
+}
+
 /// The unnormalized Laplacian rows of the free points (module docs, step 4) and the number of
 /// points that fell back to reciprocal kNN weights.
-fn interior_rows(
+pub(crate) fn interior_rows(
     sample: &SurfaceSample,
     fixed: &[bool],
     kind: MeshlessWeights,
@@ -359,7 +406,7 @@ fn own_positions(points: &[Point3], outer: &[u32]) -> Vec<[f64; 2]> {
 
 /// The triangles whose normal `(b − a) × (c − a)` has a non-positive dot product with the sum of
 /// their vertices' normals.
-fn flipped_against(mesh: &TriMesh, normals: &[Vector3]) -> usize {
+pub(crate) fn flipped_against(mesh: &TriMesh, normals: &[Vector3]) -> usize {
     mesh.triangles
         .iter()
         .filter(|t| {

@@ -4,14 +4,21 @@
 //!   boundary loop onto a convex border, every other point a convex combination of its Delaunay
 //!   neighbours, one sparse solve, and the 2D Delaunay triangulation of the parameter points
 //!   lifted to 3D.
+//! * [`holes`]: clouds with holes (thesis chapter 7): every hole filled with virtual points at its
+//!   rim's spacing for the parameterization, then the hole loops as constraints and the virtual
+//!   points removed, so that holes stay open and undistorted.
+//! * [`flips`]: normal-guided edge flips that repair diagonals folded by a distorted map.
 //! * [`planar`]: the 2D (constrained) Delaunay triangulation of parameter points as index
 //!   triangles.
 //! * [`weatherill_hassan`]: virtual points filling a polygon at its boundary's spacing.
 
+pub mod flips;
+pub mod holes;
 pub mod meshless;
 pub mod planar;
 pub mod weatherill_hassan;
 
+pub use holes::{holes, HoleLayout, HoleReport, HolesParams, HolesResult};
 pub use meshless::{meshless, MeshlessBorder, MeshlessError, MeshlessParams, MeshlessResult, MeshlessWeights};
 pub use planar::{constrained_2d, delaunay_2d, ConstrainedTriangulation, PlanarError, PlanarTriangulation};
 pub use weatherill_hassan::{fill_polygon, FillError, FillParams, PolygonFill};
