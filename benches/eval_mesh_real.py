@@ -2,7 +2,7 @@
 """Score `pointweave mesh` on clouds made of the vertices of real meshes with boundaries.
 
     eval_mesh_real.py [--data DATA] [--pointweave BIN] [--work DIR] [--normals given|estimated|both]
-                      [--models a,b,...] [--method auto|meshless] [--threads 2] [--timeout 300]
+                      [--models a,b,...] [--method auto|meshless|holes] [--threads 2] [--timeout 300]
                       [--json results.json] [--peers] [--peers-dir DIR] [--cgal-bin DIR]
 
 DATA (default /work/data) is the folder of ../shared/data/get-data.sh. The models are DISC (one
@@ -11,15 +11,25 @@ construction are reused: the cloud is the mesh's referenced vertices, written as
 x y z (estimated normals) or x y z nx ny nz (given: area-weighted vertex normals of the mesh,
 normalised). For each cloud:
 
-* `pointweave mesh CLOUD.ply -o OUT.ply --json -q -j THREADS` (timeout per run), keeping the exit
-  status, the first stderr line on failure and the JSON report (topology, points used / dropped,
-  holes_ignored, flipped_against_normals, solver, stages, timings);
+* `pointweave mesh CLOUD.ply -o OUT.ply --method METHOD --json -q -j THREADS` (timeout per run;
+  METHOD default auto = the holes pipeline, reported as "meshless" when it finds no hole; meshless
+  fills every hole, holes keeps them open with virtual points), keeping the exit status, the first
+  stderr line on failure and the JSON report (method, topology, points used / dropped, holes
+  ignored (meshless) or the holes list and holes_not_laid_out (holes), virtual points, edge_flips,
+  flipped_against_normals, solver, stages, timings);
 * the output is scored against the original mesh with the shared metrics
   (`../shared/peers/metrics.py mesh OUT --ref MESH.off --json M.json --no-selfint`): distances are
   fractions of the reference bbox diagonal, shown in % of it;
-* disc criteria (DISC models only; MULTI rows are reported, their criterion belongs to a later
-  method): edge- and vertex-manifold, exactly one boundary loop, Euler characteristic 1, all
-  points used, flipped_against_normals == 0, Hausdorff <= 1 % of the diagonal.
+* needles near holes (MULTI models): among the output triangles with a vertex within 3 s of a
+  boundary loop of the reference mesh (any loop, the outer one included; s = mean 1-NN distance
+  of the cloud; distance to the loop's edges, sampled every s/4), the share with aspect ratio
+  > 10 (longest edge over the height onto it = longest edge^2 / (2 area));
+* disc criteria (DISC models): edge- and vertex-manifold, exactly one boundary loop, Euler
+  characteristic 1, all points used, flipped_against_normals == 0, Hausdorff <= 1 % of the
+  diagonal;
+* holes criteria (MULTI models): the same with as many boundary loops as the reference mesh (L)
+  and Euler characteristic 1 - (L - 1).
+The failed criteria are listed in the disc / multi column (PASS or FAIL (criteria)).
 
 With --peers the given-normals clouds also go to Open3D ball pivoting (radii 1.5s, 3s, 6s), PCL
 greedy projection (radius 2 r20, mu 2.5) and CGAL advancing front (points only), with the
@@ -28,8 +38,9 @@ distance to the 20th neighbour). Like bench.py, the peers read float32 PLY copie
 (pcl_ply2pcd keeps doubles as 8-byte fields, which pcl_gp3_surface then fails to match). Their
 outputs are scored with the same metrics.py call; "points used" = referenced output vertices.
 
-Everything is written to --work (default /tmp/eval_mesh); the raw numbers go to --json (default
-WORK/results.<normals>[.peers].json). Run one heavy process at a time: the runs are sequential.
+Everything is written to --work (default /tmp/eval_mesh; our outputs are MODEL.NORMALS.METHOD.out.ply);
+the raw numbers go to --json (default WORK/results.<normals>[.peers].json). Run one heavy process at
+a time: the runs are sequential.
 """
 import argparse
 import json
@@ -94,11 +105,15 @@ def load_cloud(path):
     return v, faces, n / ln
 
 
-def read_ply_vertices(path):
-    """Vertex x, y, z of a binary little-endian PLY (the properties of the element as declared)."""
-    types = {"char": "i1", "uchar": "u1", "short": "<i2", "ushort": "<u2", "int": "<i4", "uint": "<u4",
+PLY_TYPES = {"char": "i1", "uchar": "u1", "short": "<i2", "ushort": "<u2", "int": "<i4", "uint": "<u4",
              "float": "<f4", "double": "<f8", "int8": "i1", "uint8": "u1", "int16": "<i2", "uint16": "<u2",
              "int32": "<i4", "uint32": "<u4", "float32": "<f4", "float64": "<f8"}
+
+
+def read_ply(path):
+    """Vertex x, y, z and triangles of a binary little-endian PLY: (V, F), F None when the faces are
+    not triangles in a `list <count type> <index type> vertex_indices` element; (None, None) when the
+    file is not binary little-endian or has list properties on its vertices."""
     with open(path, "rb") as f:
         head = []
         while True:
@@ -107,34 +122,64 @@ def read_ply_vertices(path):
             if line == "end_header" or not line:
                 break
         if "format binary_little_endian 1.0" not in head:
-            return None
-        props, n, cur = [], 0, None
+            return None, None
+        elems, cur = {}, None
         for line in head:
             t = line.split()
             if t[:1] == ["element"]:
-                cur = t[1]
-                if cur == "vertex":
-                    n = int(t[2])
-            elif t[:1] == ["property"] and cur == "vertex":
-                if t[1] == "list":
-                    return None
-                props.append((t[2], types[t[1]]))
-        a = np.frombuffer(f.read(n * np.dtype(props).itemsize), dtype=props, count=n)
-    return np.stack([a["x"], a["y"], a["z"]], 1).astype(float)
+                cur = elems.setdefault(t[1], {"n": int(t[2]), "props": []})
+            elif t[:1] == ["property"] and cur is not None:
+                cur["props"].append(t[1:])
+        vert = elems.get("vertex", {"n": 0, "props": []})
+        if any(p[0] == "list" for p in vert["props"]):
+            return None, None
+        props = [(p[1], PLY_TYPES[p[0]]) for p in vert["props"]]
+        a = np.frombuffer(f.read(vert["n"] * np.dtype(props).itemsize), dtype=props, count=vert["n"])
+        V = np.stack([a["x"], a["y"], a["z"]], 1).astype(float)
+        face = elems.get("face")
+        F = None
+        if face and len(face["props"]) == 1 and face["props"][0][0] == "list":
+            _, ct, it, _ = face["props"][0]
+            dt = [("c", PLY_TYPES[ct]), ("i", PLY_TYPES[it], 3)]
+            raw = f.read(face["n"] * np.dtype(dt).itemsize)
+            if len(raw) == face["n"] * np.dtype(dt).itemsize:
+                fa = np.frombuffer(raw, dtype=dt, count=face["n"])
+                if np.all(fa["c"] == 3):
+                    F = fa["i"].astype(np.int64)
+    return V, F
 
 
-def ours(model, mode, v, n, ref, args):
+def needles_near_loops(V, F, loop_pts, loops, s, near=3.0, aspect=10.0):
+    """Triangles of (V, F) with a vertex within `near` s of a reference loop (its points loop_pts,
+    the loops as index lists; edges sampled every s/4) and the share of them with aspect ratio
+    (longest edge / height onto it) > `aspect`."""
+    samples = []
+    for loop in loops:
+        p, q = loop_pts[loop], loop_pts[np.roll(loop, -1)]
+        for a, b in zip(p, q):
+            k = max(1, int(np.ceil(np.linalg.norm(b - a) / (s / 4))))
+            samples.append(a + np.linspace(0, 1, k, endpoint=False)[:, None] * (b - a))
+    d, _ = cKDTree(np.concatenate(samples)).query(V)
+    tri = F[(d[F] <= near * s).any(1)]
+    P0, P1, P2 = V[tri[:, 0]], V[tri[:, 1]], V[tri[:, 2]]
+    longest2 = np.max([((P1 - P0) ** 2).sum(1), ((P2 - P1) ** 2).sum(1), ((P0 - P2) ** 2).sum(1)], axis=0)
+    area2 = np.linalg.norm(np.cross(P1 - P0, P2 - P0), axis=1)  # twice the area
+    bad = int((~(longest2 <= aspect * area2)).sum())  # degenerate (NaN) triangles count as needles
+    return {"near_triangles": int(len(tri)), "needles": bad, "share": bad / len(tri) if len(tri) else None,
+            "spacing": s}
+
+
+def ours(model, mode, v, n, ref, loops, args):
     stem = os.path.join(args.work, "%s.%s" % (model.replace("^", "_"), mode))
-    cloud, out = stem + ".ply", stem + ".out.ply"
+    cloud, out = stem + ".ply", "%s.%s.out.ply" % (stem, args.method)
     write_ply(cloud, v, n if mode == "given" else None)
     if os.path.exists(out):
         os.remove(out)
-    cmd = [args.pointweave, "mesh", cloud, "-o", out, "--json", "-q", "-j", str(args.threads)]
-    if args.method:
-        cmd += ["--method", args.method]
+    cmd = [args.pointweave, "mesh", cloud, "-o", out, "--method", args.method, "--json", "-q", "-j",
+           str(args.threads)]
     r = run(cmd, args.timeout)
     row = {"model": model, "normals": mode, "set": "disc" if model in DISC else "multi", "points": len(v),
-           "cmd": " ".join(cmd), "rc": r["rc"], "wall_s": r["wall_s"]}
+           "ref_loops": len(loops), "cmd": " ".join(cmd), "rc": r["rc"], "wall_s": r["wall_s"]}
     if r["rc"] is None:
         row["error"] = "timeout (%d s)" % args.timeout
         return row
@@ -148,23 +193,27 @@ def ours(model, mode, v, n, ref, args):
         return row
     row["report"] = rep
     row["total_s"] = sum(x for x in rep.get("timings", {}).values() if isinstance(x, (int, float)))
-    ov = read_ply_vertices(out)
+    ov, of = read_ply(out)
     row["vertices_are_input"] = bool(ov is not None and ov.shape == v.shape and np.array_equal(ov, v))
+    if row["set"] == "multi" and of is not None:
+        row["needles"] = needles_near_loops(ov, of, v, loops, spacing_stats(v)["s"])
     row["m"] = score(out, ref, args, "%s/%s" % (model, mode))
     return row
 
 
-def disc_checks(row):
-    """Failed disc criteria (empty list = PASS)."""
+def failed_criteria(row):
+    """Failed disc (DISC models) or holes (MULTI models) criteria (empty list = PASS): as many
+    boundary loops as the reference (one for a disc), χ = 1 - holes, the rest alike."""
     if "error" in row:
         return ["run"]
     t, rep, m = row["report"]["topology"], row["report"], row["m"]
+    loops = 1 if row["set"] == "disc" else row["ref_loops"]
     failed = []
     if not (t.get("edge_manifold") and t.get("vertex_manifold")):
         failed.append("manifold")
-    if t.get("boundary_loops") != 1:
+    if t.get("boundary_loops") != loops:
         failed.append("loops")
-    if t.get("euler_characteristic") != 1:
+    if t.get("euler_characteristic") != 1 - (loops - 1):
         failed.append("chi")
     if rep.get("points_used") != row["points"] or rep.get("points_dropped"):
         failed.append("points")
@@ -279,18 +328,20 @@ def yn(a, b):
     return "%s/%s" % ("y" if a else "n", "y" if b else "n")
 
 
-OURS_COLS = ["model", "normals", "points", "ref loops", "loops", "χ", "manifold e/v", "used / dropped",
-             "holes ignored", "flip ours", "flip ref %", "H %", "out→ref %", "ref→out %", "time s", "disc"]
+OURS_COLS = ["model", "normals", "method", "points", "ref loops", "loops", "χ", "manifold e/v", "used / dropped",
+             "holes open / filled", "edge flips", "flip ours", "flip ref %", "H %", "out→ref %", "ref→out %",
+             "needles near holes %", "time s", "disc", "multi"]
 PEER_COLS = ["model", "peer", "points", "ref loops", "loops", "χ", "manifold e/v", "used", "flip ref %", "H %",
              "out→ref %", "ref→out %", "time s", "core s"]
 
 
-def md_row(cells, ncols):
+def md_row(cells, ncols, tail=1):
+    """A table row; short rows are padded before their last `tail` cells."""
     cells = [str(c) for c in cells]
-    return "| " + " | ".join(cells[:-1] + [""] * (ncols - len(cells)) + cells[-1:]) + " |"
+    return "| " + " | ".join(cells[:-tail] + [""] * (ncols - len(cells)) + cells[-tail:]) + " |"
 
 
-TEXT_COLS = {"model", "normals", "peer", "manifold e/v", "disc"}  # left-aligned, the others are numbers
+TEXT_COLS = {"model", "normals", "method", "peer", "manifold e/v", "disc", "multi"}  # left-aligned; the rest: numbers
 
 
 def md_head(cols):
@@ -301,16 +352,26 @@ def metric_cells(m):
     return [m.get("boundary_loops"), m.get("euler_characteristic")]
 
 
+def holes_cell(rep):
+    """Holes kept open / filled: the holes method's laid-out / not laid-out holes, meshless fills all."""
+    if "holes" in rep:
+        filled = rep.get("holes_not_laid_out", 0)
+        return "%d / %d" % (len(rep["holes"]) - filled, filled)
+    return "0 / %s" % rep.get("holes_ignored")
+
+
+def verdict_cells(r, verdict):
+    """The disc and multi cells: the verdict in the row's set, – in the other."""
+    return [verdict, "–"] if r["set"] == "disc" else ["–", verdict]
+
+
 def ours_line(r):
-    head = [r["model"], r["normals"], r["points"], r["ref_loops"]]
+    head = [r["model"], r["normals"], r.get("report", {}).get("method", "–"), r["points"], r["ref_loops"]]
     if "error" in r:
-        return md_row(head + ["error: " + r["error"][:100], "FAIL (run)" if r["set"] == "disc" else "–"],
-                      len(OURS_COLS))
+        return md_row(head + ["error: " + r["error"][:100]] + verdict_cells(r, "FAIL (run)"), len(OURS_COLS), 2)
     rep, t, m = r["report"], r["report"]["topology"], r["m"]
-    verdict = "–"
-    if r["set"] == "disc":
-        failed = disc_checks(r)
-        verdict = "PASS" if not failed else "FAIL (%s)" % ", ".join(failed)
+    failed = failed_criteria(r)
+    verdict = "PASS" if not failed else "FAIL (%s)" % ", ".join(failed)
     notes = [] if r["vertices_are_input"] else ["vertices != input"]
     if "error" in m:
         notes.append(m["error"][:60])
@@ -320,10 +381,11 @@ def ours_line(r):
         verdict += " [%s]" % "; ".join(notes)
     return md_row(head + [
         t.get("boundary_loops"), t.get("euler_characteristic"), yn(t.get("edge_manifold"), t.get("vertex_manifold")),
-        "%s / %s" % (rep.get("points_used"), rep.get("points_dropped")), rep.get("holes_ignored"),
+        "%s / %s" % (rep.get("points_used"), rep.get("points_dropped")), holes_cell(rep), rep.get("edge_flips"),
         rep.get("flipped_against_normals"), flip_ref(m), pct(m.get("hausdorff"), 3),
-        pct(m.get("d_out_ref_mean"), 4), pct(m.get("d_ref_out_mean"), 4), "%.3f" % r["total_s"], verdict],
-        len(OURS_COLS))
+        pct(m.get("d_out_ref_mean"), 4), pct(m.get("d_ref_out_mean"), 4),
+        pct(r["needles"]["share"], 2) if "needles" in r else "–", "%.3f" % r["total_s"]] + verdict_cells(r, verdict),
+        len(OURS_COLS), 2)
 
 
 def peer_line(r):
@@ -346,7 +408,8 @@ def main():
     ap.add_argument("--work", default="/tmp/eval_mesh")
     ap.add_argument("--normals", choices=["given", "estimated", "both"], default="both")
     ap.add_argument("--models", default=None, help="comma-separated subset (default: DISC + MULTI)")
-    ap.add_argument("--method", choices=["auto", "meshless"], default=None, help="passed to pointweave mesh")
+    ap.add_argument("--method", choices=["auto", "meshless", "holes"], default="auto",
+                    help="passed to pointweave mesh (default auto)")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--timeout", type=int, default=300, help="seconds per run (ours and each peer)")
     ap.add_argument("--json", default=None)
@@ -359,33 +422,38 @@ def main():
     modes = ["given", "estimated"] if args.normals == "both" else [args.normals]
     json_path = args.json or os.path.join(args.work, "results.%s%s.json" % (args.normals, ".peers" if args.peers else ""))
     t_start = time.time()
-    rows, prow, ref_loops = [], [], {}
+    rows, prow = [], []
     for model in models:
         ref = os.path.join(args.data, "cgal/data/meshes/%s.off" % model)
         v, faces, n = load_cloud(ref)
-        ref_loops[model] = len(boundary_loops(faces))
+        loops = boundary_loops(faces)
         for mode in modes:
-            r = ours(model, mode, v, n, ref, args)
-            r["ref_loops"] = ref_loops[model]
+            r = ours(model, mode, v, n, ref, loops, args)
             rows.append(r)
             print("  %s %s: %s %.1f s" % (model, mode, r.get("error", "ok"), r["wall_s"]), file=sys.stderr, flush=True)
         if args.peers:
             for r in peers(model, v, n, ref, args):
-                r["ref_loops"] = ref_loops[model]
+                r["ref_loops"] = len(loops)
                 prow.append(r)
 
-    print("## pointweave mesh\n")
-    print("Distances in % of the reference bbox diagonal; H = two-sided Hausdorff, out→ref / ref→out = mean "
-          "distances; flip ours = flipped_against_normals (faces), flip ref = flipped_vs_ref_frac (%, * = largest "
-          "component inverted); "
-          "e/v manifold; time = sum of the report's timings (s). Disc criteria: manifold, 1 loop, χ = 1, "
-          "all points used, flip ours = 0, H ≤ 1 %.\n")
+    print("## pointweave mesh --method %s\n" % args.method)
+    print("method = the report's; distances in % of the reference bbox diagonal; H = two-sided Hausdorff, "
+          "out→ref / ref→out = mean distances; holes open / filled = holes kept open (holes: laid out) / filled "
+          "(meshless: holes_ignored; holes: not laid out); edge flips = diagonals flipped to the normals; flip ours "
+          "= flipped_against_normals (faces), flip ref = flipped_vs_ref_frac (%, * = largest component inverted); "
+          "e/v manifold; needles near holes = triangles with aspect > 10 among those with a vertex within 3 "
+          "spacings of a reference boundary loop (%, MULTI); time = sum of the report's timings (s). Disc "
+          "criteria (DISC): manifold, 1 loop, χ = 1, all points used, flip ours = 0, H ≤ 1 %. Holes criteria "
+          "(MULTI, column multi): the same with loops = ref loops and χ = 1 − (ref loops − 1).\n")
     print(md_head(OURS_COLS))
     for r in rows:
         print(ours_line(r))
-    disc_rows = [r for r in rows if r["set"] == "disc"]
-    npass = sum(not disc_checks(r) for r in disc_rows)
-    print("\n%d of %d DISC runs pass the disc criteria" % (npass, len(disc_rows)))
+    print()
+    for kind, crit in (("disc", "disc"), ("multi", "holes")):
+        runs = [r for r in rows if r["set"] == kind]
+        if runs:
+            npass = sum(not failed_criteria(r) for r in runs)
+            print("%d of %d %s runs pass the %s criteria" % (npass, len(runs), kind.upper(), crit))
     if args.peers:
         print("\n## peers (given-normals clouds)\n")
         print("Same metrics; used = referenced output vertices; time = wall clock of the whole process (s), "

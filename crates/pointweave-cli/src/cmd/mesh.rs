@@ -1,12 +1,14 @@
-//! `pointweave mesh IN -o OUT [--method auto|meshless] [--weights …] [--border …] [--k K]
+//! `pointweave mesh IN -o OUT [--method auto|meshless|holes] [--weights …] [--border …] [--k K]
 //! [--solver …]`: an interpolating triangulation of a point cloud. The output's vertices are the
 //! input points, in input order and with their attributes (normals, colours); only triangles are
 //! added.
 //!
 //! `meshless` (thesis chapter 6) needs a disc-like cloud: one outer boundary. Other closed
 //! boundary loops (holes) are treated as interior points by it, as in the thesis, and reported as
-//! `holes_ignored`; `auto` picks by the number of closed boundary loops found (meshless for one).
-//! A cloud that does not fit (no boundary, several pieces) is refused with what was found.
+//! `holes_ignored`. `holes` (chapter 7) keeps every hole open with virtual points. `auto` runs
+//! the holes pipeline, which is the meshless one when the boundary stage finds no hole, and
+//! reports which of the two it was. A cloud that does not fit (no boundary, several pieces) is
+//! refused with what was found.
 
 use std::path::PathBuf;
 
@@ -14,7 +16,7 @@ use clap::{Args, ValueEnum};
 use pointweave::io::Dataset;
 use pointweave::param::Spacing;
 use pointweave::progress::Progress;
-use pointweave::reconstruct::{meshless, MeshlessBorder, MeshlessParams, MeshlessWeights};
+use pointweave::reconstruct::{holes, meshless, HolesParams, MeshlessBorder, MeshlessParams, MeshlessWeights};
 use serde_json::json;
 
 use crate::args::common::CommonArgs;
@@ -30,6 +32,8 @@ pub enum MethodArg {
     Auto,
     /// Meshless parameterization (disc-like clouds; other loops are treated as interior).
     Meshless,
+    /// Virtual points in every hole, holes kept open (clouds with holes).
+    Holes,
 }
 
 /// Interior weight choices.
@@ -117,51 +121,107 @@ pub fn run(args: MeshArgs) -> anyhow::Result<()> {
     };
     params.solver.choice = args.solver.choice();
     let bar = Bar::new(args.common.show_progress());
-    let result = timings.time("mesh", || meshless(&data.cloud.positions, data.cloud.normals.as_deref(), &params, &bar));
+    let (positions, normals) = (&data.cloud.positions, data.cloud.normals.as_deref());
+    let outcome = timings.time("mesh", || match args.method {
+        MethodArg::Meshless => meshless(positions, normals, &params, &bar).map(Outcome::Meshless),
+        MethodArg::Holes | MethodArg::Auto => {
+            holes(positions, normals, &HolesParams { meshless: params, ..HolesParams::default() }, &bar)
+                .map(Outcome::Holes)
+        }
+    });
     bar.finish();
-    let result = result.map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+    let outcome = outcome.map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
     let n = data.cloud.positions.len();
-    let out = Dataset { triangles: result.mesh.triangles.clone(), edges: Vec::new(), polylines: Vec::new(), ..data };
+    let (mesh, topology) = match &outcome {
+        Outcome::Meshless(r) => (&r.mesh, &r.topology),
+        Outcome::Holes(r) => (&r.mesh, &r.topology),
+    };
+    let out = Dataset { triangles: mesh.triangles.clone(), edges: Vec::new(), polylines: Vec::new(), ..data };
     timings.time("write", || pointweave::io::write(&args.output.output, &out, &args.output.options()))?;
-    let t = &result.topology;
-    let report = json!({
+    let t = topology;
+    let mut report = json!({
         "command": "mesh",
         "input": name,
         "output": args.output.output.display().to_string(),
-        "method": "meshless",
         "points": n,
         "points_used": t.referenced_vertices,
-        "points_dropped": result.dropped.len(),
-        "dropped": result.dropped,
-        "outer_loop_points": result.outer_loop.len(),
-        "holes_ignored": result.holes_ignored,
-        "open_chains": result.open_chains,
         "weights": params.weights.name(),
-        "fallback_points": result.fallback_points,
-        "flipped_against_normals": result.flipped_against_normals,
-        "solver": result.solve,
         "topology": t,
-        "peak_memory_bytes": peak_memory_bytes(),
-        "stages": result.stage_seconds.iter().map(|(k, v)| (k.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
-        "timings": timings.to_json(),
     });
+    let fields = match &outcome {
+        Outcome::Meshless(r) => json!({
+            "method": "meshless",
+            "points_dropped": r.dropped.len(),
+            "dropped": r.dropped,
+            "outer_loop_points": r.outer_loop.len(),
+            "holes_ignored": r.holes_ignored,
+            "open_chains": r.open_chains,
+            "fallback_points": r.fallback_points,
+            "edge_flips": r.edge_flips,
+            "flipped_against_normals": r.flipped_against_normals,
+            "solver": r.solve,
+            "stages": stages(&r.stage_seconds),
+        }),
+        Outcome::Holes(r) => json!({
+            "method": if args.method == MethodArg::Auto && r.hole_loops.is_empty() { "meshless" } else { "holes" },
+            "points_dropped": r.dropped.len(),
+            "dropped": r.dropped,
+            "outer_loop_points": r.outer_loop.len(),
+            "holes": r.holes,
+            "holes_not_laid_out": r.holes_not_laid_out,
+            "virtual_points": r.virtual_points,
+            "virtual_discarded": r.virtual_discarded,
+            "virtual_outside": r.virtual_outside,
+            "rim_points_added": r.rim_points_added,
+            "points_moved_out": r.points_moved_out,
+            "constraint_conflicts": r.constraint_conflicts,
+            "open_chains": r.open_chains,
+            "fallback_points": r.fallback_points,
+            "edge_flips": r.edge_flips,
+            "flipped_against_normals": r.flipped_against_normals,
+            "solver": r.solve,
+            "stages": stages(&r.stage_seconds),
+        }),
+    };
+    if let (Some(obj), serde_json::Value::Object(more)) = (report.as_object_mut(), fields) {
+        obj.extend(more);
+        obj.insert("peak_memory_bytes".into(), json!(peak_memory_bytes()));
+        obj.insert("timings".into(), timings.to_json());
+    }
+    let (flipped, solver) = match &outcome {
+        Outcome::Meshless(r) => (r.flipped_against_normals, r.solve.method.name()),
+        Outcome::Holes(r) => (r.flipped_against_normals, r.solve.method.name()),
+    };
     let mut summary = vec![format!(
-        "wrote {} ({} of {n} points, {} triangles, {} boundary loop(s), χ {}, {} flipped against the normals; {} solve)",
+        "wrote {} ({} of {n} points, {} triangles, {} boundary loop(s), χ {}, {flipped} flipped against the normals; {solver} solve)",
         args.output.output.display(),
         t.referenced_vertices,
         t.faces,
         t.boundary_loops,
         t.euler_characteristic,
-        result.flipped_against_normals,
-        result.solve.method.name()
     )];
-    if result.holes_ignored > 0 {
-        summary.push(format!(
-            "note: {} hole loop(s) were treated as interior points (the meshless method fills holes)",
-            result.holes_ignored
-        ));
+    match &outcome {
+        Outcome::Meshless(r) if r.holes_ignored > 0 => summary.push(format!(
+            "note: {} hole loop(s) were treated as interior points and filled (--method holes keeps them open)",
+            r.holes_ignored
+        )),
+        Outcome::Holes(r) if r.holes_not_laid_out > 0 => summary.push(format!(
+            "note: {} hole(s) have no simple planar layout and were filled",
+            r.holes_not_laid_out
+        )),
+        _ => {}
     }
     emit(args.common.json, args.common.quiet, &report, &summary)
+}
+
+/// The result of either method.
+enum Outcome {
+    Meshless(pointweave::reconstruct::MeshlessResult),
+    Holes(pointweave::reconstruct::HolesResult),
+}
+
+fn stages(s: &[(&'static str, f64)]) -> serde_json::Map<String, serde_json::Value> {
+    s.iter().map(|(k, v)| (k.to_string(), json!(v))).collect()
 }
 
 /// Peak resident memory of this process so far (`VmHWM` on Linux; `null` elsewhere).

@@ -263,6 +263,42 @@ pub fn meshless(
     })
 }
 
+/// The linear system of a meshless parameterization, for callers that solve it themselves (the
+/// solver benchmark): the unnormalized Laplacian rows of every point (empty for the fixed ones)
+/// and the outer loop with its border positions, as `param::convex_combination_map_from_rows`
+/// takes them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshlessSystem {
+    /// Rows of the free points (module docs, step 4).
+    pub rows: CsrMatrix,
+    /// The outer loop (fixed points).
+    pub fixed: Vec<u32>,
+    /// Their border positions.
+    pub positions: Vec<[f64; 2]>,
+    /// Points on fallback weights.
+    pub fallback_points: usize,
+}
+
+/// Steps 1–4 of [`meshless`]: the system it solves.
+///
+/// # Errors
+/// As [`meshless`].
+pub fn meshless_system(
+    points: &[Point3],
+    normals: Option<&[Vector3]>,
+    params: &MeshlessParams,
+    progress: &dyn Progress,
+) -> Result<MeshlessSystem, MeshlessError> {
+    let prepared = prepare(points, normals, params, progress, &mut Vec::new())?;
+    let positions = border(points, &prepared.outer_loop, params)?;
+    let mut fixed = vec![false; points.len()];
+    for &i in &prepared.outer_loop {
+        fixed[i as usize] = true;
+    }
+    let (rows, fallback_points) = interior_rows(&prepared.sample, &fixed, params.weights)?;
+    Ok(MeshlessSystem { rows, fixed: prepared.outer_loop, positions, fallback_points })
+}
+
 /// The sample and the boundary loops of a cloud to be triangulated through a parameterization.
 pub(crate) struct Prepared {
     /// Neighbourhoods, normals, frames.
