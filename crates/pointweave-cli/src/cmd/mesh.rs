@@ -169,6 +169,7 @@ pub fn run(args: MeshArgs) -> anyhow::Result<()> {
             "outer_loop_points": r.outer_loop.len(),
             "holes": r.holes,
             "holes_not_laid_out": r.holes_not_laid_out,
+            "holes_abandoned": r.holes_abandoned,
             "virtual_points": r.virtual_points,
             "virtual_discarded": r.virtual_discarded,
             "virtual_outside": r.virtual_outside,

@@ -37,6 +37,12 @@
 //!    triangulation is redone ([`HolesResult::points_moved_out`]). Folded diagonals are repaired by the same
 //!    normal-guided flips as in the meshless method.
 //!
+//! **Safeguard**: a result that is not an edge- and vertex-manifold using every point (virtual
+//! points that the map moved out of their hole delete real triangles; loops that cross in the
+//! plane lose constraints) is not returned: the holes responsible — those with virtual points
+//! outside, or whose loop crosses itself in the plane, else all — are given up (filled, as the
+//! meshless method does; [`HolesResult::holes_abandoned`]) and the steps are run again.
+//!
 //! Output vertices are the input points in input order (virtual points are not in the mesh).
 
 use std::time::Instant;
@@ -77,6 +83,8 @@ pub enum HoleLayout {
     Unrolled,
     /// No simple layout found: left to the naive treatment (the hole is filled).
     Failed,
+    /// Given up because the first result was broken there (module docs): filled.
+    Abandoned,
 }
 
 /// One hole of [`HolesResult`].
@@ -90,6 +98,8 @@ pub struct HoleReport {
     pub virtual_points: usize,
     /// Weatherill–Hassan passes.
     pub passes: usize,
+    /// Triangles outside the hole loops that had one of its virtual points.
+    pub virtual_outside: usize,
 }
 
 /// Result of [`holes`].
@@ -110,6 +120,10 @@ pub struct HolesResult {
     pub rim_points_added: usize,
     /// Moves of real points that the map put inside a hole loop, out across the loop.
     pub points_moved_out: usize,
+    /// Holes given up after a first result that was not a manifold using every point (their
+    /// virtual points left them, or their loop crossed itself in the plane): filled as the
+    /// meshless method would.
+    pub holes_abandoned: usize,
     /// Holes without a simple planar layout, filled as the meshless method would.
     pub holes_not_laid_out: usize,
     /// Virtual points used in all.
@@ -149,10 +163,51 @@ pub fn holes(
     params: &HolesParams,
     progress: &dyn Progress,
 ) -> Result<HolesResult, MeshlessError> {
-    let n = points.len();
     let mut stage_seconds = Vec::new();
-    let Prepared { sample, outer_loop, holes: hole_loops, open_chains } =
-        prepare(points, normals, &params.meshless, progress, &mut stage_seconds)?;
+    let prepared = prepare(points, normals, &params.meshless, progress, &mut stage_seconds)?;
+    let mut abandon = vec![false; prepared.holes.len()];
+    loop {
+        let mut r = attempt(points, &prepared, &abandon, params, progress, stage_seconds.clone())?;
+        let t = &r.topology;
+        let valid = t.edge_manifold
+            && t.vertex_manifold
+            && r.constraint_conflicts == 0
+            && t.referenced_vertices + r.dropped.len() == points.len();
+        let open = (0..abandon.len()).filter(|&h| !abandon[h]).collect::<Vec<_>>();
+        if valid || open.is_empty() {
+            r.holes_abandoned = abandon.iter().filter(|&&a| a).count();
+            return Ok(r);
+        }
+        // The culprits: holes whose virtual points left them, or whose loop crosses itself in
+        // the plane; all remaining ones when none can be named.
+        let culprits: Vec<usize> = open
+            .iter()
+            .copied()
+            .filter(|&h| {
+                r.holes[h].virtual_outside > 0 || {
+                    let poly: Vec<[f64; 2]> = r.hole_loops[h].iter().map(|&i| r.uv[i as usize]).collect();
+                    crate::boundary::classify::crossings(&poly) > 0
+                }
+            })
+            .collect();
+        for h in if culprits.is_empty() { open } else { culprits } {
+            abandon[h] = true;
+        }
+    }
+}
+
+/// One run of steps 2–5 with the holes in `abandon` left to the naive treatment.
+fn attempt(
+    points: &[Point3],
+    prepared: &Prepared,
+    abandon: &[bool],
+    params: &HolesParams,
+    progress: &dyn Progress,
+    mut stage_seconds: Vec<(&'static str, f64)>,
+) -> Result<HolesResult, MeshlessError> {
+    let n = points.len();
+    let Prepared { sample, outer_loop, holes: hole_loops, open_chains } = prepared;
+    let (outer_loop, open_chains) = (outer_loop.clone(), *open_chains);
     let mut clock = Instant::now();
     let mut lap = |name: &'static str, stages: &mut Vec<(&'static str, f64)>| {
         stages.push((name, clock.elapsed().as_secs_f64()));
@@ -165,10 +220,23 @@ pub fn holes(
     let mut reports = Vec::with_capacity(hole_loops.len());
     let mut virtual_discarded = 0;
     let mut nearest = Vec::new();
-    let mut hole_loops = hole_loops;
+    let mut hole_loops = hole_loops.clone();
     let before: usize = hole_loops.iter().map(Vec::len).sum();
-    for l in &mut hole_loops {
-        let (report, fill) = virtual_points(&sample, l, &params.fill, &params.meshless.solver);
+    let mut virtual_range = Vec::with_capacity(hole_loops.len());
+    for (h, l) in hole_loops.iter_mut().enumerate() {
+        let start = aug_points.len();
+        if abandon[h] {
+            reports.push(HoleReport {
+                loop_points: l.len(),
+                layout: HoleLayout::Abandoned,
+                virtual_points: 0,
+                passes: 0,
+                virtual_outside: 0,
+            });
+            virtual_range.push(start..start);
+            continue;
+        }
+        let (report, fill) = virtual_points(sample, l, &params.fill, &params.meshless.solver);
         for (p, nv) in fill {
             // Discard virtual points that crowd a real one (module docs, step 3).
             sample.tree.knn(p.0, 1, f64::INFINITY, None, &mut nearest);
@@ -181,6 +249,7 @@ pub fn holes(
             aug_normals.push(nv);
         }
         reports.push(report);
+        virtual_range.push(start..aug_points.len());
     }
     let virtual_total = aug_points.len() - n;
     lap("virtual points", &mut stage_seconds);
@@ -200,7 +269,9 @@ pub fn holes(
     // Constrained triangulation; holes and virtual points out. A real point that the map put
     // inside a hole loop (the map folds there) is moved out across the loop's nearest edge, and
     // the triangulation is redone (module docs, step 5).
-    let laid_out: Vec<usize> = (0..hole_loops.len()).filter(|&h| reports[h].layout != HoleLayout::Failed).collect();
+    let laid_out: Vec<usize> = (0..hole_loops.len())
+        .filter(|&h| !matches!(reports[h].layout, HoleLayout::Failed | HoleLayout::Abandoned))
+        .collect();
     let rim_points_added = hole_loops.iter().map(Vec::len).sum::<usize>() - before;
     let mut uv = map.uv;
     let mut points_moved_out = 0;
@@ -244,7 +315,14 @@ pub fn holes(
         .into_iter()
         .filter(|t| {
             let real = t.iter().all(|&i| (i as usize) < n);
-            virtual_outside += usize::from(!real);
+            if !real {
+                virtual_outside += 1;
+                for &i in t.iter().filter(|&&i| i as usize >= n) {
+                    if let Some(h) = virtual_range.iter().position(|r| r.contains(&(i as usize))) {
+                        reports[h].virtual_outside += 1;
+                    }
+                }
+            }
             real
         })
         .collect();
@@ -263,6 +341,7 @@ pub fn holes(
         outer_loop,
         rim_points_added,
         points_moved_out,
+        holes_abandoned: 0,
         holes_not_laid_out: reports.iter().filter(|r| r.layout == HoleLayout::Failed).count(),
         hole_loops,
         holes: reports,
@@ -339,7 +418,8 @@ fn virtual_points(
     solver: &SolverParams,
 ) -> (HoleReport, Vec<Virtual>) {
     let points = sample.points();
-    let failed = |layout, m| (HoleReport { loop_points: m, layout, virtual_points: 0, passes: 0 }, Vec::new());
+    let failed =
+        |layout, m| (HoleReport { loop_points: m, layout, virtual_points: 0, passes: 0, virtual_outside: 0 }, Vec::new());
     // Best-fit plane of the loop and its neighbours, normal on the side of the loop's normals.
     let around = hole.iter().flat_map(|&i| {
         std::iter::once(i).chain(sample.neighbourhoods.of(i as usize).iter().copied()).map(|j| points[j as usize])
@@ -384,7 +464,7 @@ fn virtual_points(
             ((p, f.spacing[v]), normal)
         })
         .collect();
-    (HoleReport { loop_points: m, layout, virtual_points: out.len(), passes: f.passes }, out)
+    (HoleReport { loop_points: m, layout, virtual_points: out.len(), passes: f.passes, virtual_outside: 0 }, out)
 }
 
 /// Neighbours of the loop's points that project inside its polygon (rim points the loop cut
