@@ -30,8 +30,8 @@ use pointweave::param::convex_combination_map_from_rows;
 use pointweave::progress::NoProgress;
 use pointweave::reconstruct::{meshless_system, MeshlessParams};
 use pointweave::Point3;
-use pointweave_testkit::Rng;
 use pointweave_testkit::shapes;
+use pointweave_testkit::Rng;
 use serde_json::json;
 
 fn arg(args: &[String], name: &str, default: usize) -> usize {
@@ -112,7 +112,10 @@ fn main() {
             _ => "—",
         };
         if ordering == FillOrdering::Natural && choice == SolverChoice::Cholesky && n > natural_max {
-            table.push(format!("| {system_name} | {} | {ordering_name} | skipped (n > {natural_max}) | | | |", choice.name()));
+            table.push(format!(
+                "| {system_name} | {} | {ordering_name} | skipped (n > {natural_max}) | | | |",
+                choice.name()
+            ));
             continue;
         }
         let params = SolverParams { choice, ordering, iterative, ..SolverParams::default() };
@@ -150,10 +153,16 @@ fn main() {
                     diff.map(|d| format!("{d:.1e}")).unwrap_or_else(|| "(reference)".into()),
                 ));
             }
-            Err(e) => table.push(format!("| {system_name} | {} | {ordering_name} | failed: {e} | | | |", choice.name())),
+            Err(e) => {
+                table.push(format!("| {system_name} | {} | {ordering_name} | failed: {e} | | | |", choice.name()))
+            }
         }
     }
-    println!("\nn = {n} (shuffled), {} boundary points, {} fallback points, system built in {system_seconds:.2} s\n", system.fixed.len(), system.fallback_points);
+    println!(
+        "\nn = {n} (shuffled), {} boundary points, {} fallback points, system built in {system_seconds:.2} s\n",
+        system.fixed.len(),
+        system.fallback_points
+    );
     for line in table {
         println!("{line}");
     }

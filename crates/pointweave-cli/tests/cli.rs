@@ -422,3 +422,57 @@ fn boundary_writes_loops_as_obj_ply_and_json() {
         "needs more than",
     );
 }
+
+#[test]
+fn mesh_triangulates_the_sample_and_keeps_holes_open() {
+    let dir = tempfile::tempdir().unwrap();
+    // The README's sample: one boundary loop, every point used, the same bytes for 1 and 2 threads.
+    let sample = repo_file("testdata/mesh_with_border.xyz");
+    let (one, two) = (dir.path().join("one.ply"), dir.path().join("two.ply"));
+    let o = run(&["mesh", sample.to_str().unwrap(), "-o", one.to_str().unwrap(), "--json", "-j", "1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        (r["method"].as_str(), r["points"].as_u64(), r["points_used"].as_u64()),
+        (Some("meshless"), Some(548), Some(548))
+    );
+    let t = &r["topology"];
+    assert_eq!((t["boundary_loops"].as_u64(), t["euler_characteristic"].as_i64()), (Some(1), Some(1)), "{t}");
+    assert!(t["edge_manifold"] == true && t["vertex_manifold"] == true && t["consistently_oriented"] == true);
+    assert!(run(&["mesh", sample.to_str().unwrap(), "-o", two.to_str().unwrap(), "-j", "2"]).status.success());
+    assert_eq!(std::fs::read(&one).unwrap(), std::fs::read(&two).unwrap(), "output depends on the thread count");
+    let back = pointweave::io::read(&one).unwrap();
+    assert_eq!(back.cloud.positions.len(), 548);
+    assert_eq!(back.triangles.len() as u64, t["faces"].as_u64().unwrap());
+    // A disc with two holes: auto keeps them open (3 loops, χ = −1); meshless fills them.
+    let holes = [([0.45, 0.0], 0.13), ([-0.45, 0.05], 0.14)];
+    let s = shapes::disc_with_holes(20_000, &holes, 7);
+    let input = dir.path().join("disc.xyz");
+    write_xyz(&input, &s.points);
+    let out = dir.path().join("disc.obj");
+    let o = run(&["mesh", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["method"], "holes");
+    assert_eq!(
+        (r["topology"]["boundary_loops"].as_u64(), r["topology"]["euler_characteristic"].as_i64()),
+        (Some(3), Some(-1))
+    );
+    assert_eq!(r["points_used"].as_u64(), Some(s.points.len() as u64));
+    let o = run(&["mesh", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--method", "meshless", "--json"]);
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!((r["holes_ignored"].as_u64(), r["topology"]["boundary_loops"].as_u64()), (Some(2), Some(1)));
+}
+
+#[test]
+fn mesh_refuses_clouds_that_do_not_fit_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let sphere = dir.path().join("sphere.xyz");
+    write_xyz(&sphere, &shapes::sphere(3000, 1.0, 5).points);
+    let out = dir.path().join("out.ply");
+    assert_input_error(&run(&["mesh", sphere.to_str().unwrap(), "-o", out.to_str().unwrap()]), "disc-like");
+    let tiny = dir.path().join("tiny.xyz");
+    write_xyz(&tiny, &shapes::sphere(5, 1.0, 5).points);
+    assert_input_error(&run(&["mesh", tiny.to_str().unwrap(), "-o", out.to_str().unwrap()]), "too few");
+    assert_dir_holds_only(dir.path(), &["sphere.xyz", "tiny.xyz"]);
+}

@@ -206,10 +206,9 @@ pub fn run(args: MeshArgs) -> anyhow::Result<()> {
             "note: {} hole loop(s) were treated as interior points and filled (--method holes keeps them open)",
             r.holes_ignored
         )),
-        Outcome::Holes(r) if r.holes_not_laid_out > 0 => summary.push(format!(
-            "note: {} hole(s) have no simple planar layout and were filled",
-            r.holes_not_laid_out
-        )),
+        Outcome::Holes(r) if r.holes_not_laid_out > 0 => {
+            summary.push(format!("note: {} hole(s) have no simple planar layout and were filled", r.holes_not_laid_out))
+        }
         _ => {}
     }
     emit(args.common.json, args.common.quiet, &report, &summary)

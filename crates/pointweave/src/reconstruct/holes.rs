@@ -72,7 +72,6 @@ pub struct HolesParams {
     pub fill: FillParams,
 }
 
-
 /// How a hole was laid out in the plane (module docs, step 2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -418,8 +417,9 @@ fn virtual_points(
     solver: &SolverParams,
 ) -> (HoleReport, Vec<Virtual>) {
     let points = sample.points();
-    let failed =
-        |layout, m| (HoleReport { loop_points: m, layout, virtual_points: 0, passes: 0, virtual_outside: 0 }, Vec::new());
+    let failed = |layout, m| {
+        (HoleReport { loop_points: m, layout, virtual_points: 0, passes: 0, virtual_outside: 0 }, Vec::new())
+    };
     // Best-fit plane of the loop and its neighbours, normal on the side of the loop's normals.
     let around = hole.iter().flat_map(|&i| {
         std::iter::once(i).chain(sample.neighbourhoods.of(i as usize).iter().copied()).map(|j| points[j as usize])
