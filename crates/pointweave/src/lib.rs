@@ -21,6 +21,9 @@
 //!    (minimum-spanning-tree propagation, or towards a viewpoint).
 //! 5. [`mesh`] reports the topology of any triangle mesh (manifoldness, boundary loops, Euler
 //!    characteristic, genus).
+//! 6. [`surface`] bundles the oriented sample (neighbourhoods, normals, frames, Delaunay stars)
+//!    that [`boundary`] (ordered boundary loops, chapter 5) and [`reconstruct`] (interpolating
+//!    triangulations: meshless parameterization and clouds with holes, chapters 6–7) share.
 //!
 //! ## Conventions
 //!

@@ -4,7 +4,7 @@
 //! The meshless method (chapter 6) treats the points of a hole's rim as interior points: each is
 //! a convex combination of neighbours that all lie on one side of it, so the map pulls the hole
 //! shut and the planar triangulation spans it. [`holes`] keeps holes open and undistorted:
-//! 1. **Sample and loops** as in [`super::meshless`]: the outer loop goes to the border, every
+//! 1. **Sample and loops** as in [`super::meshless()`]: the outer loop goes to the border, every
 //!    other closed loop is a hole (open chains are interior points, counted).
 //! 2. **Hole polygons** (§7.4.1): each hole loop is projected onto its best-fit plane (PCA of the
 //!    loop points and their `k` nearest neighbours, the plane's normal turned to the side of the
@@ -66,7 +66,7 @@ const VIRTUAL_CLEARANCE: f64 = 0.5;
 /// Options of [`holes`].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct HolesParams {
-    /// Sample, boundary, weights, border and solver options, as for [`super::meshless`].
+    /// Sample, boundary, weights, border and solver options, as for [`super::meshless()`].
     pub meshless: MeshlessParams,
     /// Weatherill–Hassan options of the hole fill.
     pub fill: FillParams,
@@ -155,7 +155,7 @@ pub struct HolesResult {
 /// the holes kept open (module docs).
 ///
 /// # Errors
-/// [`MeshlessError`], as for [`super::meshless`].
+/// [`MeshlessError`], as for [`super::meshless()`].
 pub fn holes(
     points: &[Point3],
     normals: Option<&[Vector3]>,

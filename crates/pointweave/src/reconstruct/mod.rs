@@ -1,10 +1,10 @@
 //! Interpolating triangulations of point clouds: every vertex of the output is an input point.
 //!
-//! * [`meshless`]: disc-like clouds by meshless parameterization (thesis chapter 6): the outer
+//! * [`meshless`](mod@meshless): disc-like clouds by meshless parameterization (thesis chapter 6): the outer
 //!   boundary loop onto a convex border, every other point a convex combination of its Delaunay
 //!   neighbours, one sparse solve, and the 2D Delaunay triangulation of the parameter points
 //!   lifted to 3D.
-//! * [`holes`]: clouds with holes (thesis chapter 7): every hole filled with virtual points at its
+//! * [`holes`](mod@holes): clouds with holes (thesis chapter 7): every hole filled with virtual points at its
 //!   rim's spacing for the parameterization, then the hole loops as constraints and the virtual
 //!   points removed, so that holes stay open and undistorted.
 //! * [`flips`]: normal-guided edge flips that repair diagonals folded by a distorted map.
