@@ -85,11 +85,55 @@ GP3_RADIUS, GP3_MU = 2.0, 2.5  # radius in r20, mu (bench.py pcl_gp3)
 
 
 # --------------------------------------------------------------------------- pausing fuzz jobs
-class FuzzPause:
-    """SIGSTOPs the processes whose command line contains "fuzz" for the duration of a timed run."""
+GUARDIAN = r"""
+import os, signal, sys, time
+owner, path = int(sys.argv[1]), sys.argv[2]
+def state(pid):
+    try:
+        with open("/proc/%d/stat" % pid) as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return None
+while os.path.exists("/proc/%d" % owner) and state(owner) not in ("Z", "X", None):
+    time.sleep(0.5)
+try:
+    pids = [int(x) for x in open(path).read().split()]
+except (OSError, ValueError):
+    pids = []
+for pid in pids:
+    if state(pid) in ("T", "t"):
+        try:
+            os.kill(pid, signal.SIGCONT)
+        except OSError:
+            pass
+try:
+    os.remove(path)
+except OSError:
+    pass
+"""
 
-    def __init__(self, enabled):
+
+def proc_state(pid):
+    try:
+        with open("/proc/%d/stat" % pid) as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return None
+
+
+class FuzzPause:
+    """SIGSTOPs the processes whose command line matches `pattern` (pgrep -i) for the duration of a
+    timed run and SIGCONTs them afterwards. The pids stopped are also written to `pidfile`, which a
+    small guardian process (started with the first pause) reads to resume them should this script
+    die without running its own handlers (SIGKILL)."""
+
+    SIGS = (signal.SIGTERM, signal.SIGINT, signal.SIGHUP)
+
+    def __init__(self, enabled, pattern="fuzz", pidfile=None):
         self.enabled = enabled
+        self.pattern = pattern
+        self.pidfile = pidfile
+        self.guardian = None
         self.stopped = []  # [(pid, cmdline)]
         self.history = []
 
@@ -107,10 +151,12 @@ class FuzzPause:
 
     def _candidates(self):
         try:
-            out = subprocess.run(["pgrep", "-afi", "fuzz"], capture_output=True, text=True, timeout=30).stdout
+            out = subprocess.run(["pgrep", "-afi", self.pattern], capture_output=True, text=True, timeout=30).stdout
         except Exception:  # noqa: BLE001
             return []
         mine = self._ancestors()
+        if self.guardian is not None:
+            mine.add(self.guardian.pid)
         res = []
         for line in out.splitlines():
             pid, _, cmd = line.partition(" ")
@@ -118,52 +164,106 @@ class FuzzPause:
                 pid = int(pid)
             except ValueError:
                 continue
-            if pid in mine:
-                continue
-            try:
-                with open("/proc/%d/stat" % pid) as fh:
-                    state = fh.read().rsplit(")", 1)[1].split()[0]
-            except (OSError, IndexError):
-                continue
-            if state in ("Z", "X"):
+            if pid in mine or proc_state(pid) in (None, "Z", "X"):
                 continue
             res.append((pid, cmd))
         return res
 
+    def _write_pidfile(self):
+        if self.pidfile:
+            with open(self.pidfile + ".tmp", "w") as fh:
+                fh.write(" ".join(str(p) for p, _ in self.stopped))
+            os.replace(self.pidfile + ".tmp", self.pidfile)
+
+    def _start_guardian(self):
+        if self.guardian is None and self.pidfile:
+            self._write_pidfile()
+            self.guardian = subprocess.Popen([sys.executable, "-c", GUARDIAN, str(os.getpid()), self.pidfile],
+                                             start_new_session=True, stdin=subprocess.DEVNULL,
+                                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
     def pause(self):
         if not self.enabled:
             return []
+        self._start_guardian()
         done = {p for p, _ in self.stopped}
         for _ in range(6):  # rescan: a job may have started a child meanwhile
             new = [(p, c) for p, c in self._candidates() if p not in done]
             if not new:
                 break
-            for pid, cmd in new:
-                try:
-                    os.kill(pid, signal.SIGSTOP)
+            old = signal.pthread_sigmask(signal.SIG_BLOCK, self.SIGS)  # record and stop atomically
+            try:
+                for pid, cmd in new:
                     self.stopped.append((pid, cmd))
                     done.add(pid)
-                except (ProcessLookupError, PermissionError):
-                    pass
+                    self._write_pidfile()
+                    try:
+                        os.kill(pid, signal.SIGSTOP)
+                    except (ProcessLookupError, PermissionError):
+                        pass
+            finally:
+                signal.pthread_sigmask(signal.SIG_SETMASK, old)
             time.sleep(0.3)
         rec = [{"pid": p, "cmd": c[:200]} for p, c in self.stopped]
         self.history.append(rec)
+        if rec:
+            print("    paused %s" % " ".join(str(r["pid"]) for r in rec), file=sys.stderr, flush=True)
         return rec
 
     def resume(self):
-        for pid, _ in reversed(self.stopped):
-            try:
-                os.kill(pid, signal.SIGCONT)
-            except (ProcessLookupError, PermissionError):
-                pass
-        self.stopped = []
+        if not self.stopped:
+            return
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, self.SIGS)
+        try:
+            left = [p for p, _ in reversed(self.stopped)]
+            for _ in range(10):
+                for pid in left:
+                    try:
+                        os.kill(pid, signal.SIGCONT)
+                    except (ProcessLookupError, PermissionError):
+                        pass
+                time.sleep(0.05)
+                left = [p for p in left if proc_state(p) in ("T", "t")]
+                if not left:
+                    break
+            print("    resumed %s%s" % (" ".join(str(p) for p, _ in self.stopped),
+                                       (" (STILL STOPPED: %s)" % left) if left else ""), file=sys.stderr, flush=True)
+            self.stopped = []
+            self._write_pidfile()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 PAUSER = FuzzPause(False)
 
 
+def _descendants(root):
+    """Pids of all descendants of root (from /proc)."""
+    kids = {}
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open("/proc/%s/stat" % d) as fh:
+                    ppid = int(fh.read().rsplit(")", 1)[1].split()[1])
+            except (OSError, ValueError, IndexError):
+                continue
+            kids.setdefault(ppid, []).append(int(d))
+    out, todo = [], [root]
+    while todo:
+        for c in kids.get(todo.pop(), []):
+            out.append(c)
+            todo.append(c)
+    return out
+
+
 def _on_signal(signum, frame):  # noqa: ARG001
+    """Resume the paused jobs, stop the tool being timed (and its children), then exit."""
     PAUSER.resume()
+    for pid in _descendants(os.getpid()):
+        try:
+            os.kill(pid, signal.SIGTERM)
+        except (ProcessLookupError, PermissionError):
+            pass
     raise SystemExit(128 + signum)
 
 
@@ -501,6 +601,7 @@ def main():
     ap.add_argument("--wait-idle", type=float, default=0, metavar="SECONDS",
                     help="after pausing the fuzz jobs, wait up to this long for an idle machine")
     ap.add_argument("--no-pause-fuzz", action="store_true", help="do not SIGSTOP fuzzing processes during runs")
+    ap.add_argument("--fuzz-pattern", default="fuzz", help="pgrep -i pattern of the processes paused during runs")
     ap.add_argument("--ref", choices=["auto", "yes", "no"], default="auto",
                     help="distances to the reference mesh (auto: always if n <= 100000, else within --ref-timeout)")
     ap.add_argument("--ref-timeout", type=int, default=300)
@@ -518,7 +619,7 @@ def main():
     work = os.path.abspath(a.work)
     os.makedirs(work, exist_ok=True)
 
-    PAUSER = FuzzPause(not a.no_pause_fuzz)
+    PAUSER = FuzzPause(not a.no_pause_fuzz, a.fuzz_pattern, os.path.join(work, ".paused_pids"))
     atexit.register(PAUSER.resume)
     for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):
         signal.signal(sig, _on_signal)
