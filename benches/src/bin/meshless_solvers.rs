@@ -2,7 +2,7 @@
 //! (thesis §6.5.2–6.5.3, Figs. 6.2–6.3; ALGORITHMS.md §6.3–§6.5).
 //!
 //! ```text
-//! meshless_solvers [--n 200000] [--natural-max 60000] [--seed 1]
+//! meshless_solvers [--n 200000] [--natural-max 20000] [--iterative-max 200000] [--seed 1]
 //! ```
 //!
 //! The cloud is the testkit disc height field (`shapes::disc_height_field`) with its true
@@ -74,7 +74,8 @@ fn symmetric_rows(rows: &CsrMatrix, fixed: &[u32]) -> CsrMatrix {
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let n = arg(&args, "--n", 200_000);
-    let natural_max = arg(&args, "--natural-max", 60_000);
+    let natural_max = arg(&args, "--natural-max", 20_000);
+    let iterative_max = arg(&args, "--iterative-max", 200_000);
     let seed = arg(&args, "--seed", 1) as u64;
     let sample = shapes::disc_height_field(n, seed);
     // Shuffle (Fisher–Yates with the testkit RNG).
@@ -111,6 +112,10 @@ fn main() {
             (SolverChoice::Cholesky, FillOrdering::Natural) => "input (shuffled)",
             _ => "—",
         };
+        if matches!(choice, SolverChoice::Bicgstab | SolverChoice::ConjugateGradient) && n > iterative_max {
+            table.push(format!("| {system_name} | {} | — | skipped (n > {iterative_max}) | | | |", choice.name()));
+            continue;
+        }
         if ordering == FillOrdering::Natural && choice == SolverChoice::Cholesky && n > natural_max {
             table.push(format!(
                 "| {system_name} | {} | {ordering_name} | skipped (n > {natural_max}) | | | |",
