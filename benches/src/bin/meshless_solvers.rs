@@ -2,11 +2,12 @@
 //! (thesis §6.5.2–6.5.3, Figs. 6.2–6.3; ALGORITHMS.md §6.3–§6.5).
 //!
 //! ```text
-//! meshless_solvers [--n 200000] [--natural-max 20000] [--iterative-max 200000] [--seed 1]
+//! meshless_solvers [--n 200000] [--natural-max 20000] [--iterative-max 200000] [--seed 1] [--morton]
 //! ```
 //!
 //! The cloud is the testkit disc height field (`shapes::disc_height_field`) with its true
-//! normals, shuffled by a seeded permutation (a scanner's order: no locality in the numbering).
+//! normals, shuffled by a seeded permutation (a scanner's order: no locality in the numbering),
+//! or with `--morton` renumbered in Z-order after the shuffle (a numbering with locality).
 //! `reconstruct::meshless_system` gives the system of the default method (mean value weights on
 //! projected Delaunay stars, nonsymmetric); from its pattern the bench also builds the symmetric
 //! Dirichlet system of uniform weights on the symmetrized neighbour graph (what a Cholesky
@@ -84,6 +85,12 @@ fn main() {
     for i in (1..n).rev() {
         let j = (rng.uniform() * (i + 1) as f64) as usize;
         order.swap(i, j.min(i));
+    }
+    if args.iter().any(|a| a == "--morton") {
+        // Spatial (Z-order) numbering instead of the scanner's.
+        let shuffled: Vec<Point3> = order.iter().map(|&i| sample.points[i]).collect();
+        let z = pointweave::spatial::morton::order(&shuffled);
+        order = z.iter().map(|&k| order[k as usize]).collect();
     }
     let points: Vec<Point3> = order.iter().map(|&i| sample.points[i]).collect();
     let normals: Vec<Point3> = order.iter().map(|&i| sample.normals[i]).collect();
