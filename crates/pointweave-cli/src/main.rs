@@ -42,6 +42,9 @@ enum Command {
     Mesh(cmd::mesh::MeshArgs),
 }
 
+/// The message of the last panic (see the hook in `main`).
+static LAST_PANIC: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -51,7 +54,10 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    // Panics are bugs, never the user's fault; report them in one line instead of a trace.
+    // Panics are bugs, never the user's fault; report them in one line instead of a trace. The
+    // hook only records the message: a panic that the library catches itself (the LAS/LAZ
+    // decoder's, turned into a "corrupt data" error) must not print anything; one that reaches
+    // here is reported below.
     std::panic::set_hook(Box::new(|info| {
         let msg = info
             .payload()
@@ -60,7 +66,9 @@ fn main() -> ExitCode {
             .or_else(|| info.payload().downcast_ref::<String>().cloned())
             .unwrap_or_else(|| "unknown panic".into());
         let place = info.location().map(|l| format!(" at {}:{}", l.file(), l.line())).unwrap_or_default();
-        eprintln!("error: internal error{place}: {msg} (please report this bug)");
+        if let Ok(mut last) = LAST_PANIC.lock() {
+            *last = Some(format!("{place}: {msg}"));
+        }
     }));
     let result = std::panic::catch_unwind(|| run(cli));
     match result {
@@ -69,7 +77,11 @@ fn main() -> ExitCode {
             eprintln!("error: {}", one_line(&e));
             ExitCode::from(if e.is::<args::UsageError>() { 2 } else { 1 })
         }
-        Err(_) => ExitCode::from(1),
+        Err(_) => {
+            let what = LAST_PANIC.lock().ok().and_then(|m| m.clone()).unwrap_or_default();
+            eprintln!("error: internal error{what} (please report this bug)");
+            ExitCode::from(1)
+        }
     }
 }
 

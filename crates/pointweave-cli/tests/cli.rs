@@ -476,3 +476,11 @@ fn mesh_refuses_clouds_that_do_not_fit_and_writes_nothing() {
     assert_input_error(&run(&["mesh", tiny.to_str().unwrap(), "-o", out.to_str().unwrap()]), "too few");
     assert_dir_holds_only(dir.path(), &["sphere.xyz", "tiny.xyz"]);
 }
+
+#[test]
+fn a_decoder_panic_caught_by_the_reader_prints_one_line_and_no_internal_error() {
+    // The `laz` crate panics on this fuzz finding; the reader turns it into an error, and the
+    // panic hook must not print an "internal error" line for it.
+    let o = run(&["info", repo_file("testdata/fuzz/laz-no-laszip-items.laz").to_str().unwrap()]);
+    assert_input_error(&o, "corrupt data");
+}
