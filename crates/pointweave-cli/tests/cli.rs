@@ -484,3 +484,54 @@ fn a_decoder_panic_caught_by_the_reader_prints_one_line_and_no_internal_error() 
     let o = run(&["info", repo_file("testdata/fuzz/laz-no-laszip-items.laz").to_str().unwrap()]);
     assert_input_error(&o, "corrupt data");
 }
+
+/// Issue 9, determinism: every command that writes a file writes the same bytes with 1 and 2
+/// threads, and again on a repeated run.
+#[test]
+fn every_command_writes_the_same_bytes_for_any_thread_count_and_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let holes = [([0.45, 0.0], 0.13), ([-0.45, 0.05], 0.14)];
+    write_xyz(&dir.path().join("disc.xyz"), &shapes::disc_with_holes(6000, &holes, 3).points);
+    write_xyz(&dir.path().join("sphere.xyz"), &shapes::sphere(3000, 1.0, 4).points);
+    let spiral = pointweave_testkit::curves::fermat_spiral(2500, 6.0 * std::f64::consts::PI, 0.25, 3);
+    write_xyz(&dir.path().join("spiral.xyz"), &spiral.points);
+    let disc_mesh = repo_file("testdata/patch-20.off").to_str().unwrap().to_string();
+    let bunny = repo_file("testdata/bunny.off").to_str().unwrap().to_string();
+    let cases: Vec<(&str, Vec<String>, &str)> = vec![
+        ("convert", vec![bunny.clone()], "ply"),
+        ("normals", vec![d("sphere.xyz")], "ply"),
+        ("graph-knn", vec![d("sphere.xyz"), "--kind".into(), "knn".into()], "ply"),
+        ("graph-mst", vec![d("sphere.xyz"), "--kind".into(), "mst".into()], "ply"),
+        ("graph-msg", vec![d("sphere.xyz"), "--kind".into(), "msg".into()], "ply"),
+        ("graph-gabriel", vec![d("sphere.xyz"), "--kind".into(), "gabriel".into()], "ply"),
+        ("graph-cover", vec![d("sphere.xyz"), "--kind".into(), "delaunay-cover".into()], "ply"),
+        ("param", vec![disc_mesh.clone()], "obj"),
+        ("curve", vec![d("spiral.xyz")], "obj"),
+        ("boundary", vec![d("disc.xyz")], "json"),
+        ("boundary-obj", vec![d("disc.xyz")], "obj"),
+        ("mesh-meshless", vec![d("disc.xyz"), "--method".into(), "meshless".into()], "ply"),
+        ("mesh-holes", vec![d("disc.xyz"), "--method".into(), "holes".into()], "ply"),
+    ];
+    for (name, args, ext) in cases {
+        let command = name.split('-').next().unwrap();
+        let mut outputs = Vec::new();
+        for (run_no, j) in ["1", "2", "2"].iter().enumerate() {
+            let out = d(&format!("{name}.{run_no}.{ext}"));
+            let mut a: Vec<&str> = vec![command];
+            if command == "convert" {
+                a.push(&args[0]);
+                a.push(&out);
+            } else {
+                a.extend(args.iter().map(String::as_str));
+                a.extend(["-o", &out]);
+            }
+            a.extend(["-j", j, "--quiet"]);
+            let o = run(&a);
+            assert!(o.status.success(), "{name}: {}", stderr(&o));
+            outputs.push(std::fs::read(&out).unwrap());
+        }
+        assert_eq!(outputs[0], outputs[1], "{name}: -j 1 and -j 2 differ");
+        assert_eq!(outputs[1], outputs[2], "{name}: two runs differ");
+    }
+}
