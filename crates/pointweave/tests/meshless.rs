@@ -175,3 +175,76 @@ fn clouds_that_do_not_fit_are_refused_with_the_reason() {
     let e = meshless(&nan, None, &MeshlessParams::default(), &NoProgress).unwrap_err();
     assert!(e.to_string().contains("point 17"), "{e}");
 }
+
+/// Issue 9's degenerate-geometry table, `mesh` column (the holes pipeline, which `pointweave mesh`
+/// runs by default): a valid mesh or an error that names the problem.
+#[test]
+fn degenerate_clouds_give_a_mesh_or_a_named_error() {
+    use pointweave::reconstruct::{holes, HolesParams};
+    #[derive(Debug)]
+    enum Expect {
+        /// A manifold disc-like mesh with this many boundary loops, every point used but the
+        /// reported duplicates.
+        Mesh(usize),
+        /// An error whose message contains this.
+        Error(&'static str),
+    }
+    let disc = shapes::disc_height_field(2000, 3).points;
+    let mut duplicated = disc.clone();
+    duplicated.extend(disc.iter().step_by(10).copied());
+    let mut clusters = disc.clone();
+    clusters.extend(disc.iter().map(|p| *p + Point3::new(1e4, 0.0, 0.0)));
+    let scaled = |s: f64, o: f64| disc.iter().map(|p| *p * s + Point3::splat(o)).collect::<Vec<_>>();
+    let mut with_nan = disc.clone();
+    with_nan[7].x = f64::NAN;
+    let cases: Vec<(&str, Vec<Point3>, Expect)> = vec![
+        ("0 points", vec![], Expect::Error("too few")),
+        ("1 point", vec![Point3::ZERO], Expect::Error("too few")),
+        ("2 points", vec![Point3::ZERO, Point3::X], Expect::Error("too few")),
+        ("3 points", vec![Point3::ZERO, Point3::X, Point3::Y], Expect::Error("too few")),
+        ("all identical", vec![Point3::splat(1.5); 500], Expect::Error("identical")),
+        ("collinear", (0..500).map(|i| Point3::new(i as f64, 2.0 * i as f64, 0.0)).collect(), Expect::Error("plane")),
+        ("closed (sphere)", shapes::sphere(2000, 1.0, 5).points, Expect::Error("disc-like")),
+        ("10% exact duplicates", duplicated, Expect::Mesh(1)),
+        ("two far-apart clusters", clusters, Expect::Error("several pieces")),
+        ("scale 1e-9", scaled(1e-9, 0.0), Expect::Mesh(1)),
+        ("scale 1e9", scaled(1e9, 0.0), Expect::Mesh(1)),
+        ("UTM-like offset", scaled(1.0, 5e6), Expect::Mesh(1)),
+        ("NaN mixed in", with_nan, Expect::Error("point 7")),
+        ("k larger than n", disc[..10].to_vec(), Expect::Error("too few")),
+    ];
+    for (name, pts, expect) in cases {
+        let result = holes(&pts, None, &HolesParams::default(), &NoProgress);
+        let outcome = match &result {
+            Ok(r) => format!(
+                "ok: {} triangles, {} loops, χ {}, {} dropped",
+                r.mesh.triangles.len(),
+                r.topology.boundary_loops,
+                r.topology.euler_characteristic,
+                r.dropped.len()
+            ),
+            Err(e) => format!("error: {e}"),
+        };
+        println!("| {name} | {outcome} |");
+        match (expect, result) {
+            (Expect::Mesh(loops), Ok(r)) => {
+                let t = &r.topology;
+                assert!(t.edge_manifold && t.vertex_manifold && t.consistently_oriented, "{name}: {outcome}");
+                assert_eq!(t.boundary_loops, loops, "{name}");
+                assert_eq!(t.referenced_vertices + r.dropped.len(), pts.len(), "{name}: {outcome}");
+                assert_eq!(t.degenerate_faces, 0, "{name}: degenerate faces");
+                // No two vertices of the mesh at one position.
+                let mut used: Vec<[u64; 3]> = (0..pts.len())
+                    .filter(|&i| !r.dropped.contains(&(i as u32)))
+                    .map(|i| pts[i].to_array().map(f64::to_bits))
+                    .collect();
+                let before = used.len();
+                used.sort_unstable();
+                used.dedup();
+                assert_eq!(used.len(), before, "{name}: coincident vertices in the mesh");
+            }
+            (Expect::Error(needle), Err(e)) => assert!(e.to_string().contains(needle), "{name}: {e}"),
+            (expect, _) => panic!("{name}: expected {expect:?}, got {outcome}"),
+        }
+    }
+}

@@ -34,7 +34,9 @@
 //!    and what remains flipped is counted.
 //!
 //! Output vertices are the input points in input order; points with exactly the same parameter
-//! position as an earlier one (exact 3D duplicates) cannot be vertices and are listed as dropped.
+//! position as an earlier one cannot be vertices and are listed as dropped. Exact 3D duplicates
+//! are made so: each copy's row ties it to one representative (a copy on the outer loop, else the
+//! one with the smallest index), so the mesh never has two vertices at one position.
 //! The orientation follows the normals: the outer loop is oriented with the surface on its left
 //! as seen from the normals, mapped counter-clockwise, and the planar triangles are
 //! counter-clockwise.
@@ -375,6 +377,21 @@ pub(crate) fn interior_rows(
     let scratch = || (Vec::<Point3>::new(), Vec::<f64>::new());
     let rows = CsrMatrix::try_from_row_fn::<_, MeshlessError, _>(n, n, scratch, |(ring, w), i, row| {
         if fixed[i] {
+            return Ok(());
+        }
+        // An exact duplicate follows its representative (a fixed copy, else the smallest index):
+        // the same parameter position, so the planar triangulation drops it (module docs).
+        let nb = sample.neighbourhoods.of(i);
+        let dist = sample.neighbourhoods.distances_of(i);
+        if let Some(&j) = nb
+            .iter()
+            .zip(dist)
+            .take_while(|(_, &d)| d == 0.0)
+            .map(|(j, _)| j)
+            .filter(|&&j| fixed[j as usize] || (j as usize) < i)
+            .min_by_key(|&&j| (!fixed[j as usize], j))
+        {
+            push_row(row, i, &[j], &[1.0]);
             return Ok(());
         }
         let centre = points[i];
