@@ -69,7 +69,7 @@ import time
 
 import numpy as np
 
-from peerbench import wait_idle, fmt, get, med, sh, machine_info, run_timed, last_json, commit_info, write_results, parse_gnu_time  # noqa: E402
+from peerbench import spacing_stats, wait_idle, fmt, get, med, sh, machine_info, run_timed, last_json, commit_info, write_results, parse_gnu_time  # noqa: E402
 
 PEERS = "/work/shared/peers"
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -188,14 +188,6 @@ def nearest_boundary(xy, holes):
     return np.argmin(d, 1).astype(np.int16)
 
 
-def spacing_stats(V, seed=0):
-    """As shared/peers/bench.py: mean distances to the 1st/30th neighbour on <= 50000 samples."""
-    from scipy.spatial import cKDTree
-
-    rng = np.random.default_rng(seed)
-    idx = rng.choice(len(V), min(len(V), 50000), replace=False)
-    d, _ = cKDTree(V).query(V[idx], k=31)
-    return {"s": float(d[:, 1].mean()), "r30": float(d[:, 30].mean())}
 
 
 def prepare(a, work):
@@ -213,7 +205,7 @@ def prepare(a, work):
         gt, info = alpha_boundary_xy(xy, 3.0 * np.sqrt(np.pi / n))
         label = nearest_boundary(xy, holes)
         t2 = time.time()
-        st = spacing_stats(pts)
+        st = spacing_stats(pts, ks=(30,))
         np.savez(gtf, gt=gt, label=label, clean_xy=xy, s=st["s"], r30=st["r30"], **{k: v for k, v in info.items()})
         print("generated %s: %d points, %d GT boundary points (cloud %.1f s, alpha shape %.1f s)" % (
             ply, len(pts), gt.sum(), t1 - t, t2 - t1), file=sys.stderr, flush=True)

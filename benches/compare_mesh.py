@@ -67,7 +67,7 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from peerbench import wait_idle, fmt, get, med, sh, machine_info, run_timed, last_json, commit_info, write_results, parse_gnu_time  # noqa: E402
+from peerbench import spacing_stats, run_bounded, wait_idle, fmt, get, med, sh, machine_info, run_timed, last_json, commit_info, write_results, parse_gnu_time  # noqa: E402
 from compare_boundary import HOLES, make_cloud, write_ply, read_ply_xyz  # noqa: E402
 
 PEERS = "/work/shared/peers"
@@ -268,14 +268,6 @@ def _on_signal(signum, frame):  # noqa: ARG001
 
 
 # --------------------------------------------------------------------------- cloud, spacing, reference
-def spacing_stats(V, seed=0):
-    """As shared/peers/bench.py: mean distances to the 1st / 20th neighbour on <= 50000 samples."""
-    from scipy.spatial import cKDTree
-
-    rng = np.random.default_rng(seed)
-    idx = rng.choice(len(V), min(len(V), 50000), replace=False)
-    d, _ = cKDTree(V).query(V[idx], k=21)
-    return {"s": float(d[:, 1].mean()), "r20": float(d[:, 20].mean())}
 
 
 def alpha_mesh_xy(V, alpha):
@@ -329,18 +321,6 @@ def prepare(a, work):
 
 
 # --------------------------------------------------------------------------- scoring
-def run_bounded(cmd, timeout):
-    """Runs cmd in its own process group, killed as a whole on timeout; -> (rc or None, out, err, s)."""
-    t0 = time.time()
-    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    try:
-        out, err = p.communicate(timeout=timeout)
-        rc = p.returncode
-    except subprocess.TimeoutExpired:
-        os.killpg(p.pid, signal.SIGKILL)
-        out, err = p.communicate()
-        rc = None
-    return rc, out, err, time.time() - t0
 
 
 def metrics(out, mjson, ref, timeout):

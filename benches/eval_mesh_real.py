@@ -45,7 +45,6 @@ a time: the runs are sequential.
 import argparse
 import json
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -54,24 +53,13 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from peerbench import run_bounded, spacing_stats  # noqa: E402
 from eval_boundary_real import DISC, MULTI, boundary_loops, read_off, vertex_normals, write_ply  # noqa: E402
 
 RADII = (1.5, 3.0, 6.0)  # ball pivoting radii, multiples of s (bench.py o3d_bpa)
 GP3_RADIUS, GP3_MU = 2.0, 2.5  # greedy projection radius in r20, mu (bench.py pcl_gp3)
 
 
-def run(cmd, timeout):
-    """Run cmd in its own process group (killed as a whole on timeout)."""
-    t0 = time.time()
-    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    try:
-        out, err = p.communicate(timeout=timeout)
-        rc = p.returncode
-    except subprocess.TimeoutExpired:
-        os.killpg(p.pid, signal.SIGKILL)
-        out, err = p.communicate()
-        rc = None
-    return {"rc": rc, "wall_s": time.time() - t0, "stdout": out, "stderr": err}
 
 
 def first_line(text):
@@ -147,6 +135,12 @@ def read_ply(path):
                 if np.all(fa["c"] == 3):
                     F = fa["i"].astype(np.int64)
     return V, F
+
+
+def run(cmd, timeout):
+    """peerbench.run_bounded as a dict: rc (None on timeout), wall_s, stdout, stderr."""
+    rc, out, err, secs = run_bounded(cmd, timeout)
+    return {"rc": rc, "wall_s": secs, "stdout": out, "stderr": err}
 
 
 def needles_near_loops(V, F, loop_pts, loops, s, near=3.0, aspect=10.0):
@@ -225,12 +219,6 @@ def failed_criteria(row):
 
 
 # ----------------------------------------------------------------------------- peers
-def spacing_stats(V, seed=0):
-    """bench.py spacing_stats: s = mean 1-NN distance, r20 = mean distance to the 20th neighbour."""
-    rng = np.random.default_rng(seed)
-    idx = rng.choice(len(V), min(len(V), 50000), replace=False)
-    d, _ = cKDTree(V).query(V[idx], k=41)
-    return {"s": float(d[:, 1].mean()), "r20": float(d[:, 20].mean())}
 
 
 def write_ply_f32(path, pts, normals=None):

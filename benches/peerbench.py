@@ -155,3 +155,34 @@ def write_results(json_path, results, md, md_path=None):
             fh.write(md)
     print(md)
 
+
+def spacing_stats(V, ks=(20,), seed=0):
+    """As shared/peers/bench.py: s = mean distance to the nearest neighbour and r<k> = mean distance
+    to the k-th neighbour for each k of ks, on <= 50000 sample points (scipy cKDTree)."""
+    import numpy as np
+    from scipy.spatial import cKDTree
+
+    rng = np.random.default_rng(seed)
+    idx = rng.choice(len(V), min(len(V), 50000), replace=False)
+    d, _ = cKDTree(V).query(V[idx], k=max(ks) + 1)
+    out = {"s": float(d[:, 1].mean())}
+    out.update({"r%d" % k: float(d[:, k].mean()) for k in ks})
+    return out
+
+
+def run_bounded(cmd, timeout):
+    """Runs cmd in its own process group, killed as a whole on timeout; -> (rc or None, stdout,
+    stderr, seconds)."""
+    import signal
+
+    t0 = time.time()
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        out, err = p.communicate(timeout=timeout)
+        rc = p.returncode
+    except subprocess.TimeoutExpired:
+        os.killpg(p.pid, signal.SIGKILL)
+        out, err = p.communicate()
+        rc = None
+    return rc, out, err, time.time() - t0
+
