@@ -11,10 +11,10 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     let Ok(r) = holes(&points, None, &HolesParams::default(), &NoProgress) else {
         return;
     };
-    pointweave::mesh::validate(&r.mesh).expect("the mesh validates");
-    let t = &r.topology;
+    pointweave::mesh::validate(&r.triangulation.mesh).expect("the mesh validates");
+    let t = &r.triangulation.topology;
     assert!(t.edge_manifold && t.vertex_manifold, "not manifold: {t:?}");
     assert!(t.consistently_oriented, "inconsistent orientation");
-    assert_eq!(t.referenced_vertices + r.dropped.len(), points.len(), "points lost: {t:?}");
-    assert!(r.uv.iter().all(|p| p[0].is_finite() && p[1].is_finite()));
+    assert_eq!(t.referenced_vertices + r.triangulation.dropped.len(), points.len(), "points lost: {t:?}");
+    assert!(r.triangulation.uv.iter().all(|p| p[0].is_finite() && p[1].is_finite()));
 });

@@ -70,10 +70,10 @@ fn sheets_with_holes_keep_every_hole_open() {
             }
             let label = format!("{h} holes, bent {bent}, noise {noise}");
             let r = holes(&s.points, Some(&s.normals), &HolesParams::default(), &NoProgress).unwrap();
-            let t = &r.topology;
-            let (needles, near) = needles_near_holes(&r.mesh, &hl, spacing);
+            let t = &r.triangulation.topology;
+            let (needles, near) = needles_near_holes(&r.triangulation.mesh, &hl, spacing);
             let naive = meshless(&s.points, Some(&s.normals), &MeshlessParams::default(), &NoProgress).unwrap();
-            let (naive_needles, _) = needles_near_holes(&naive.mesh, &hl, spacing);
+            let (naive_needles, _) = needles_near_holes(&naive.triangulation.mesh, &hl, spacing);
             println!(
                 "{label}: loops {} χ {} used {}/{} virtual {} (discarded {}, outside {}) layouts {:?} flipped {} \
                  needles near holes {:.4} of {near} (naive {:.4}, naive loops {})",
@@ -85,10 +85,10 @@ fn sheets_with_holes_keep_every_hole_open() {
                 r.virtual_discarded,
                 r.virtual_outside,
                 r.holes.iter().map(|x| x.layout).collect::<Vec<_>>(),
-                r.flipped_against_normals,
+                r.triangulation.flipped_against_normals,
                 needles,
                 naive_needles,
-                naive.topology.boundary_loops
+                naive.triangulation.topology.boundary_loops
             );
             assert_eq!(r.hole_loops.len(), h, "{label}: hole loops found");
             assert!(r.holes.iter().all(|x| x.layout != HoleLayout::Failed), "{label}: layout");
@@ -97,7 +97,7 @@ fn sheets_with_holes_keep_every_hole_open() {
             assert_eq!(t.euler_characteristic, 1 - h as i64, "{label}: Euler characteristic");
             if t.referenced_vertices != s.points.len() {
                 let mut used = vec![false; s.points.len()];
-                for tri in &r.mesh.triangles {
+                for tri in &r.triangulation.mesh.triangles {
                     for &i in tri {
                         used[i as usize] = true;
                     }
@@ -111,39 +111,39 @@ fn sheets_with_holes_keep_every_hole_open() {
                             .collect();
                         println!(
                             "UNUSED {i}: dropped {} loop {:?} rim offsets {d:?} uv {:?}",
-                            r.dropped.contains(&(i as u32)),
+                            r.triangulation.dropped.contains(&(i as u32)),
                             r.hole_loops.iter().position(|l| l.contains(&(i as u32))),
-                            r.uv[i]
+                            r.triangulation.uv[i]
                         );
                     }
                 }
             }
             assert_eq!(t.referenced_vertices, s.points.len(), "{label}: unused points");
-            if r.flipped_against_normals > 0 {
-                for tri in &r.mesh.triangles {
-                    let [a, b, c] = tri.map(|i| r.mesh.vertices[i as usize]);
+            if r.triangulation.flipped_against_normals > 0 {
+                for tri in &r.triangulation.mesh.triangles {
+                    let [a, b, c] = tri.map(|i| r.triangulation.mesh.vertices[i as usize]);
                     let nt = (b - a).cross(c - a);
                     let m: Point3 = tri.iter().map(|&i| s.normals[i as usize]).sum();
                     if nt.dot(m) <= 0.0 {
                         println!(
                             "FLIP {tri:?} loops {:?} uv {:?} rim added {}",
                             tri.map(|i| r.hole_loops.iter().position(|l| l.contains(&i))),
-                            tri.map(|i| r.uv[i as usize]),
+                            tri.map(|i| r.triangulation.uv[i as usize]),
                             r.rim_points_added
                         );
                     }
                 }
             }
-            assert_eq!(r.flipped_against_normals, 0, "{label}: flipped triangles");
+            assert_eq!(r.triangulation.flipped_against_normals, 0, "{label}: flipped triangles");
             if !bent {
                 // No triangle across a hole: every centroid outside every hole.
-                for tri in &r.mesh.triangles {
-                    let c = tri.iter().map(|&i| r.mesh.vertices[i as usize]).sum::<Point3>() / 3.0;
+                for tri in &r.triangulation.mesh.triangles {
+                    let c = tri.iter().map(|&i| r.triangulation.mesh.vertices[i as usize]).sum::<Point3>() / 3.0;
                     for &([cx, cy], rad) in &hl {
                         let radii: Vec<f64> = tri
                             .iter()
                             .map(|&i| {
-                                let p = r.mesh.vertices[i as usize];
+                                let p = r.triangulation.mesh.vertices[i as usize];
                                 (p.x - cx).hypot(p.y - cy) / spacing
                             })
                             .collect();

@@ -17,9 +17,9 @@ use pointweave_testkit::shapes::{self, height_field};
 /// (mesh → surface) and at the vertices (surface points of the sample, which are the vertices: 0).
 /// For a mesh over the graph of `f` the vertical distance bounds the true distance from above.
 fn max_vertical_deviation(r: &MeshlessResult) -> f64 {
-    let v = &r.mesh.vertices;
+    let v = &r.triangulation.mesh.vertices;
     let mut worst = 0.0f64;
-    for t in &r.mesh.triangles {
+    for t in &r.triangulation.mesh.triangles {
         let [a, b, c] = t.map(|i| v[i as usize]);
         for (u, w) in [(1.0 / 3.0, 1.0 / 3.0), (0.5, 0.25), (0.25, 0.5), (0.25, 0.25)] {
             let p = a + (b - a) * u + (c - a) * w;
@@ -30,18 +30,18 @@ fn max_vertical_deviation(r: &MeshlessResult) -> f64 {
 }
 
 fn assert_disc(r: &MeshlessResult, n: usize, label: &str) {
-    let t = &r.topology;
+    let t = &r.triangulation.topology;
     println!(
         "{label}: {} faces, loops {}, χ {}, fallback {}, flipped {}, dropped {}, solver {} (factor nnz {:?}), stages {:?}",
         t.faces,
         t.boundary_loops,
         t.euler_characteristic,
-        r.fallback_points,
-        r.flipped_against_normals,
-        r.dropped.len(),
-        r.solve.method.name(),
-        r.solve.factor_nonzeros,
-        r.stage_seconds
+        r.triangulation.fallback_points,
+        r.triangulation.flipped_against_normals,
+        r.triangulation.dropped.len(),
+        r.triangulation.solve.method.name(),
+        r.triangulation.solve.factor_nonzeros,
+        r.triangulation.stage_seconds
     );
     assert!(t.edge_manifold && t.vertex_manifold, "{label}: not manifold");
     assert!(t.consistently_oriented, "{label}: inconsistent orientation");
@@ -49,17 +49,17 @@ fn assert_disc(r: &MeshlessResult, n: usize, label: &str) {
     assert_eq!(t.euler_characteristic, 1, "{label}: Euler characteristic");
     assert_eq!(t.referenced_vertices, n, "{label}: unused points");
     assert_eq!(t.degenerate_faces + t.duplicate_faces, 0, "{label}: degenerate or duplicate faces");
-    assert_eq!(r.flipped_against_normals, 0, "{label}: triangles flipped against the normals");
+    assert_eq!(r.triangulation.flipped_against_normals, 0, "{label}: triangles flipped against the normals");
     // The mesh boundary is the outer loop, as a cyclic sequence.
-    let topo = MeshTopology::new(&r.mesh).unwrap();
+    let topo = MeshTopology::new(&r.triangulation.mesh).unwrap();
     let loops = topo.boundary_loops();
     assert_eq!(loops.len(), 1);
     let got = &loops[0].indices;
-    assert_eq!(got.len(), r.outer_loop.len(), "{label}: mesh boundary vs outer loop");
-    let start = got.iter().position(|&i| i == r.outer_loop[0]).expect("loop start on the boundary");
+    assert_eq!(got.len(), r.triangulation.outer_loop.len(), "{label}: mesh boundary vs outer loop");
+    let start = got.iter().position(|&i| i == r.triangulation.outer_loop[0]).expect("loop start on the boundary");
     let m = got.len();
-    let forward = (0..m).all(|k| got[(start + k) % m] == r.outer_loop[k]);
-    let backward = (0..m).all(|k| got[(start + m - k) % m] == r.outer_loop[k]);
+    let forward = (0..m).all(|k| got[(start + k) % m] == r.triangulation.outer_loop[k]);
+    let backward = (0..m).all(|k| got[(start + m - k) % m] == r.triangulation.outer_loop[k]);
     assert!(forward || backward, "{label}: mesh boundary is not the outer loop in order");
 }
 
@@ -108,11 +108,12 @@ fn planar_cloud_with_its_own_border_is_reproduced() {
     let r = meshless(&flat, None, &params, &NoProgress).unwrap();
     // The own border is the loop's projection in its best-fit plane: a rigid motion of the xy
     // positions (up to a reflection). Compare distances, which a rigid motion keeps.
-    let i0 = r.outer_loop[0] as usize;
+    let i0 = r.triangulation.outer_loop[0] as usize;
     let mut worst = 0.0f64;
     for (i, p) in flat.iter().enumerate() {
         let d3 = p.distance(flat[i0]);
-        let d2 = (r.uv[i][0] - r.uv[i0][0]).hypot(r.uv[i][1] - r.uv[i0][1]);
+        let d2 = (r.triangulation.uv[i][0] - r.triangulation.uv[i0][0])
+            .hypot(r.triangulation.uv[i][1] - r.triangulation.uv[i0][1]);
         worst = worst.max((d3 - d2).abs());
     }
     assert!(worst < 1e-10, "reproduction error {worst}");
@@ -132,7 +133,7 @@ fn planar_cloud_with_its_own_border_is_reproduced() {
         s.sort_unstable();
         s
     };
-    assert_eq!(canon(&r.mesh.triangles), canon(&reference.triangles));
+    assert_eq!(canon(&r.triangulation.mesh.triangles), canon(&reference.triangles));
 }
 
 #[test]
@@ -142,14 +143,15 @@ fn direct_and_iterative_solves_agree() {
     let mut params = MeshlessParams::default();
     params.solver = SolverParams { choice: SolverChoice::Bicgstab, ..params.solver };
     let iterative = meshless(&sample.points, Some(&sample.normals), &params, &NoProgress).unwrap();
-    assert_eq!(iterative.solve.method, SolverChoice::Bicgstab);
+    assert_eq!(iterative.triangulation.solve.method, SolverChoice::Bicgstab);
     let worst = direct
+        .triangulation
         .uv
         .iter()
-        .zip(&iterative.uv)
+        .zip(&iterative.triangulation.uv)
         .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
         .fold(0.0f64, f64::max);
-    println!("direct {} vs BiCGSTAB: max difference {worst:.2e}", direct.solve.method.name());
+    println!("direct {} vs BiCGSTAB: max difference {worst:.2e}", direct.triangulation.solve.method.name());
     assert!(worst < 1e-8, "solvers differ by {worst}");
 }
 
@@ -218,24 +220,24 @@ fn degenerate_clouds_give_a_mesh_or_a_named_error() {
         let outcome = match &result {
             Ok(r) => format!(
                 "ok: {} triangles, {} loops, χ {}, {} dropped",
-                r.mesh.triangles.len(),
-                r.topology.boundary_loops,
-                r.topology.euler_characteristic,
-                r.dropped.len()
+                r.triangulation.mesh.triangles.len(),
+                r.triangulation.topology.boundary_loops,
+                r.triangulation.topology.euler_characteristic,
+                r.triangulation.dropped.len()
             ),
             Err(e) => format!("error: {e}"),
         };
         println!("| {name} | {outcome} |");
         match (expect, result) {
             (Expect::Mesh(loops), Ok(r)) => {
-                let t = &r.topology;
+                let t = &r.triangulation.topology;
                 assert!(t.edge_manifold && t.vertex_manifold && t.consistently_oriented, "{name}: {outcome}");
                 assert_eq!(t.boundary_loops, loops, "{name}");
-                assert_eq!(t.referenced_vertices + r.dropped.len(), pts.len(), "{name}: {outcome}");
+                assert_eq!(t.referenced_vertices + r.triangulation.dropped.len(), pts.len(), "{name}: {outcome}");
                 assert_eq!(t.degenerate_faces, 0, "{name}: degenerate faces");
                 // No two vertices of the mesh at one position.
                 let mut used: Vec<[u64; 3]> = (0..pts.len())
-                    .filter(|&i| !r.dropped.contains(&(i as u32)))
+                    .filter(|&i| !r.triangulation.dropped.contains(&(i as u32)))
                     .map(|i| pts[i].to_array().map(f64::to_bits))
                     .collect();
                 let before = used.len();

@@ -132,41 +132,35 @@ pub fn run(args: MeshArgs) -> anyhow::Result<()> {
     bar.finish();
     let outcome = outcome.map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
     let n = data.cloud.positions.len();
-    let (mesh, topology) = match &outcome {
-        Outcome::Meshless(r) => (&r.mesh, &r.topology),
-        Outcome::Holes(r) => (&r.mesh, &r.topology),
+    let tri = match &outcome {
+        Outcome::Meshless(r) => &r.triangulation,
+        Outcome::Holes(r) => &r.triangulation,
     };
-    let out = Dataset { triangles: mesh.triangles.clone(), edges: Vec::new(), polylines: Vec::new(), ..data };
+    let out = Dataset { triangles: tri.mesh.triangles.clone(), edges: Vec::new(), polylines: Vec::new(), ..data };
     timings.time("write", || pointweave::io::write(&args.output.output, &out, &args.output.options()))?;
-    let t = topology;
+    let t = &tri.topology;
     let mut report = json!({
         "command": "mesh",
         "input": name,
         "output": args.output.output.display().to_string(),
         "points": n,
         "points_used": t.referenced_vertices,
+        "points_dropped": tri.dropped.len(),
+        "dropped": tri.dropped,
+        "outer_loop_points": tri.outer_loop.len(),
+        "open_chains": tri.open_chains,
         "weights": params.weights.name(),
+        "fallback_points": tri.fallback_points,
+        "edge_flips": tri.edge_flips,
+        "flipped_against_normals": tri.flipped_against_normals,
+        "solver": tri.solve,
         "topology": t,
+        "stages": tri.stage_seconds.iter().map(|(k, v)| (k.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
     });
     let fields = match &outcome {
-        Outcome::Meshless(r) => json!({
-            "method": "meshless",
-            "points_dropped": r.dropped.len(),
-            "dropped": r.dropped,
-            "outer_loop_points": r.outer_loop.len(),
-            "holes_ignored": r.holes_ignored,
-            "open_chains": r.open_chains,
-            "fallback_points": r.fallback_points,
-            "edge_flips": r.edge_flips,
-            "flipped_against_normals": r.flipped_against_normals,
-            "solver": r.solve,
-            "stages": stages(&r.stage_seconds),
-        }),
+        Outcome::Meshless(r) => json!({ "method": "meshless", "holes_ignored": r.holes_ignored }),
         Outcome::Holes(r) => json!({
             "method": if args.method == MethodArg::Auto && r.hole_loops.is_empty() { "meshless" } else { "holes" },
-            "points_dropped": r.dropped.len(),
-            "dropped": r.dropped,
-            "outer_loop_points": r.outer_loop.len(),
             "holes": r.holes,
             "holes_not_laid_out": r.holes_not_laid_out,
             "holes_abandoned": r.holes_abandoned,
@@ -176,12 +170,6 @@ pub fn run(args: MeshArgs) -> anyhow::Result<()> {
             "rim_points_added": r.rim_points_added,
             "points_moved_out": r.points_moved_out,
             "constraint_conflicts": r.constraint_conflicts,
-            "open_chains": r.open_chains,
-            "fallback_points": r.fallback_points,
-            "edge_flips": r.edge_flips,
-            "flipped_against_normals": r.flipped_against_normals,
-            "solver": r.solve,
-            "stages": stages(&r.stage_seconds),
         }),
     };
     if let (Some(obj), serde_json::Value::Object(more)) = (report.as_object_mut(), fields) {
@@ -189,10 +177,7 @@ pub fn run(args: MeshArgs) -> anyhow::Result<()> {
         obj.insert("peak_memory_bytes".into(), json!(peak_memory_bytes()));
         obj.insert("timings".into(), timings.to_json());
     }
-    let (flipped, solver) = match &outcome {
-        Outcome::Meshless(r) => (r.flipped_against_normals, r.solve.method.name()),
-        Outcome::Holes(r) => (r.flipped_against_normals, r.solve.method.name()),
-    };
+    let (flipped, solver) = (tri.flipped_against_normals, tri.solve.method.name());
     let mut summary = vec![format!(
         "wrote {} ({} of {n} points, {} triangles, {} boundary loop(s), χ {}, {flipped} flipped against the normals; {solver} solve)",
         args.output.output.display(),
@@ -218,10 +203,6 @@ pub fn run(args: MeshArgs) -> anyhow::Result<()> {
 enum Outcome {
     Meshless(pointweave::reconstruct::MeshlessResult),
     Holes(pointweave::reconstruct::HolesResult),
-}
-
-fn stages(s: &[(&'static str, f64)]) -> serde_json::Map<String, serde_json::Value> {
-    s.iter().map(|(k, v)| (k.to_string(), json!(v))).collect()
 }
 
 /// Peak resident memory of this process so far (`VmHWM` on Linux; `null` elsewhere).

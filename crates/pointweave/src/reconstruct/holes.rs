@@ -47,16 +47,14 @@
 
 use std::time::Instant;
 
-use crate::linalg::{solve_sparse, CsrMatrix, SolverParams, SolverReport};
-use crate::mesh::{topology_report, TopologyReport};
+use crate::linalg::{solve_sparse, CsrMatrix, SolverParams};
 use crate::param::convex_combination_map_from_rows;
 use crate::progress::Progress;
 use crate::spatial::SpatialIndex;
 use crate::surface::SurfaceSample;
 use crate::types::{Point3, TriMesh, Vector3};
 
-use super::flips::flip_to_normals;
-use super::meshless::{border, flipped_against, interior_rows, prepare, MeshlessError, MeshlessParams, Prepared};
+use super::meshless::{border, finish, interior_rows, prepare, MeshlessError, MeshlessParams, Prepared, Triangulation};
 use super::planar::constrained_2d;
 use super::weatherill_hassan::{fill_polygon, FillParams};
 
@@ -104,12 +102,8 @@ pub struct HoleReport {
 /// Result of [`holes`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct HolesResult {
-    /// The mesh: the input points as vertices (input order), the triangles.
-    pub mesh: TriMesh,
-    /// Parameter position of every input point.
-    pub uv: Vec<[f64; 2]>,
-    /// The outer loop (input indices).
-    pub outer_loop: Vec<u32>,
+    /// The mesh and what both methods measure.
+    pub triangulation: Triangulation,
     /// The hole loops (input indices), in the order of [`HolesResult::holes`].
     pub hole_loops: Vec<Vec<u32>>,
     /// Per hole: layout and virtual points.
@@ -129,26 +123,10 @@ pub struct HolesResult {
     pub virtual_points: usize,
     /// Virtual points discarded for being too close to a real point.
     pub virtual_discarded: usize,
-    /// Open boundary chains, treated as interior.
-    pub open_chains: usize,
-    /// Points that fell back to reciprocal kNN weights.
-    pub fallback_points: usize,
-    /// Input points with the parameter position of an earlier one, left out (ascending).
-    pub dropped: Vec<u32>,
     /// Triangles outside the hole loops deleted because they had a virtual vertex.
     pub virtual_outside: usize,
     /// Constraint edges left out because hole loops cross in the parameter domain.
     pub constraint_conflicts: usize,
-    /// Triangles whose normal points against their vertices' normals (after the flips).
-    pub flipped_against_normals: usize,
-    /// Edges flipped to agree with the normals.
-    pub edge_flips: usize,
-    /// The linear solve of the parameterization.
-    pub solve: SolverReport,
-    /// Topology of the output (the `pointweave check` report).
-    pub topology: TopologyReport,
-    /// Wall time per stage, seconds.
-    pub stage_seconds: Vec<(&'static str, f64)>,
 }
 
 /// Triangulates the cloud `points`, whose boundary is an outer loop and any number of holes, with
@@ -167,11 +145,11 @@ pub fn holes(
     let mut abandon = vec![false; prepared.holes.len()];
     loop {
         let mut r = attempt(points, &prepared, &abandon, params, progress, stage_seconds.clone())?;
-        let t = &r.topology;
+        let t = &r.triangulation.topology;
         let valid = t.edge_manifold
             && t.vertex_manifold
             && r.constraint_conflicts == 0
-            && t.referenced_vertices + r.dropped.len() == points.len();
+            && t.referenced_vertices + r.triangulation.dropped.len() == points.len();
         let open = (0..abandon.len()).filter(|&h| !abandon[h]).collect::<Vec<_>>();
         if valid || open.is_empty() {
             r.holes_abandoned = abandon.iter().filter(|&&a| a).count();
@@ -184,7 +162,7 @@ pub fn holes(
             .copied()
             .filter(|&h| {
                 r.holes[h].virtual_outside > 0 || {
-                    let poly: Vec<[f64; 2]> = r.hole_loops[h].iter().map(|&i| r.uv[i as usize]).collect();
+                    let poly: Vec<[f64; 2]> = r.hole_loops[h].iter().map(|&i| r.triangulation.uv[i as usize]).collect();
                     crate::boundary::classify::crossings(&poly) > 0
                 }
             })
@@ -326,18 +304,26 @@ fn attempt(
         })
         .collect();
     let dropped: Vec<u32> = planar.dropped.into_iter().filter(|&i| (i as usize) < n).collect();
-    let mut mesh = TriMesh { vertices: points.to_vec(), triangles };
+    let mesh = TriMesh { vertices: points.to_vec(), triangles };
     lap("triangulation", &mut stage_seconds);
-    let edge_flips = if params.meshless.normal_flips { flip_to_normals(&mut mesh, &sample.normals) } else { 0 };
-    lap("flips", &mut stage_seconds);
-    let flipped_against_normals = flipped_against(&mesh, &sample.normals);
-    let topology = topology_report(&mesh)?;
-    lap("check", &mut stage_seconds);
+    let (mesh, edge_flips, flipped_against_normals, topology) =
+        finish(mesh, &sample.normals, params.meshless.normal_flips, &mut stage_seconds)?;
     uv.truncate(n);
-    Ok(HolesResult {
+    let triangulation = Triangulation {
         mesh,
         uv,
         outer_loop,
+        open_chains,
+        fallback_points,
+        dropped,
+        flipped_against_normals,
+        edge_flips,
+        solve: map.solve,
+        topology,
+        stage_seconds,
+    };
+    Ok(HolesResult {
+        triangulation,
         rim_points_added,
         points_moved_out,
         holes_abandoned: 0,
@@ -346,16 +332,8 @@ fn attempt(
         holes: reports,
         virtual_points: virtual_total,
         virtual_discarded,
-        open_chains,
-        fallback_points,
-        dropped,
         virtual_outside,
         constraint_conflicts: planar.conflicts,
-        flipped_against_normals,
-        edge_flips,
-        solve: map.solve,
-        topology,
-        stage_seconds,
     })
 }
 

@@ -20,7 +20,7 @@
 //!    choice). A point whose fan is open (it lies on the hull of its projected neighbours: a
 //!    boundary point the detection missed, or a hole's rim) or whose star is degenerate gets
 //!    reciprocal weights on its `k` nearest neighbours, still a convex combination
-//!    ([`MeshlessResult::fallback_points`]).
+//!    ([`Triangulation::fallback_points`]).
 //! 5. **Solve** (§6.3–§6.5): interior points first, boundary columns moved to the right-hand
 //!    side (`param::convex_combination_map_from_rows`), then `linalg::solve_sparse`: a
 //!    fill-reducing ordering and one sparse LU (Cholesky for the symmetric uniform weights)
@@ -182,17 +182,15 @@ impl From<ParamError> for MeshlessError {
     }
 }
 
-/// Result of [`meshless`].
+/// What both parameterization methods return ([`meshless()`] and `reconstruct::holes`).
 #[derive(Clone, Debug, PartialEq)]
-pub struct MeshlessResult {
+pub struct Triangulation {
     /// The mesh: the input points as vertices (input order), the triangles.
     pub mesh: TriMesh,
     /// Parameter position of every point.
     pub uv: Vec<[f64; 2]>,
     /// The outer loop (input indices, surface on the left).
     pub outer_loop: Vec<u32>,
-    /// Closed loops other than the outer one, treated as interior.
-    pub holes_ignored: usize,
     /// Open boundary chains, treated as interior.
     pub open_chains: usize,
     /// Interior points that fell back to reciprocal kNN weights (open fan or degenerate star).
@@ -207,8 +205,36 @@ pub struct MeshlessResult {
     pub solve: SolverReport,
     /// Topology of the output (the `pointweave check` report).
     pub topology: TopologyReport,
-    /// Wall time per stage, seconds: normals, boundary, weights, solve, triangulation, flips, check.
+    /// Wall time per stage, seconds: normals, boundary, (virtual points,) weights, solve,
+    /// triangulation, flips, check.
     pub stage_seconds: Vec<(&'static str, f64)>,
+}
+
+/// Result of [`meshless()`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshlessResult {
+    /// The mesh and what the method measured.
+    pub triangulation: Triangulation,
+    /// Closed loops other than the outer one, treated as interior.
+    pub holes_ignored: usize,
+}
+
+/// The last steps of both methods: the normal-guided flips (if `flips`), the count of triangles
+/// still flipped against `normals`, and the topology report, timed into `stages`.
+pub(crate) fn finish(
+    mut mesh: TriMesh,
+    normals: &[Vector3],
+    flips: bool,
+    stages: &mut Vec<(&'static str, f64)>,
+) -> Result<(TriMesh, usize, usize, TopologyReport), MeshlessError> {
+    let clock = Instant::now();
+    let edge_flips = if flips { flip_to_normals(&mut mesh, normals) } else { 0 };
+    stages.push(("flips", clock.elapsed().as_secs_f64()));
+    let clock = Instant::now();
+    let flipped = flipped_against(&mesh, normals);
+    let topology = topology_report(&mesh)?;
+    stages.push(("check", clock.elapsed().as_secs_f64()));
+    Ok((mesh, edge_flips, flipped, topology))
 }
 
 /// Triangulates the disc-like cloud `points` by meshless parameterization (module docs).
@@ -242,18 +268,14 @@ pub fn meshless(
     let map = convex_combination_map_from_rows(&rows, &outer_loop, &positions, &params.solver)?;
     lap("solve", &mut stage_seconds);
     let planar = delaunay_2d(&map.uv)?;
-    let mut mesh = TriMesh { vertices: points.to_vec(), triangles: planar.triangles };
+    let mesh = TriMesh { vertices: points.to_vec(), triangles: planar.triangles };
     lap("triangulation", &mut stage_seconds);
-    let edge_flips = if params.normal_flips { flip_to_normals(&mut mesh, &sample.normals) } else { 0 };
-    lap("flips", &mut stage_seconds);
-    let flipped_against_normals = flipped_against(&mesh, &sample.normals);
-    let topology = topology_report(&mesh)?;
-    lap("check", &mut stage_seconds);
-    Ok(MeshlessResult {
+    let (mesh, edge_flips, flipped_against_normals, topology) =
+        finish(mesh, &sample.normals, params.normal_flips, &mut stage_seconds)?;
+    let triangulation = Triangulation {
         mesh,
         uv: map.uv,
         outer_loop,
-        holes_ignored,
         open_chains,
         fallback_points,
         dropped: planar.dropped,
@@ -262,7 +284,8 @@ pub fn meshless(
         solve: map.solve,
         topology,
         stage_seconds,
-    })
+    };
+    Ok(MeshlessResult { triangulation, holes_ignored })
 }
 
 /// The linear system of a meshless parameterization, for callers that solve it themselves (the

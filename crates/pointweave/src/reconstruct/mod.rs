@@ -21,7 +21,7 @@ pub mod weatherill_hassan;
 pub use holes::{holes, HoleLayout, HoleReport, HolesParams, HolesResult};
 pub use meshless::{
     meshless, meshless_system, MeshlessBorder, MeshlessError, MeshlessParams, MeshlessResult, MeshlessSystem,
-    MeshlessWeights,
+    MeshlessWeights, Triangulation,
 };
 pub use planar::{constrained_2d, delaunay_2d, ConstrainedTriangulation, PlanarError, PlanarTriangulation};
 pub use weatherill_hassan::{fill_polygon, FillError, FillParams, PolygonFill};
