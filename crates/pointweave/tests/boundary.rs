@@ -339,29 +339,16 @@ fn degenerate_clouds_give_a_result_or_a_named_error() {
         Normals,
         NonFinite(usize),
     }
-    let disc = shapes::disc_height_field(2000, 3).points;
-    let mut duplicated = disc.clone();
-    duplicated.extend(disc.iter().step_by(10).copied());
-    let mut clusters = disc.clone();
-    clusters.extend(disc.iter().map(|p| *p + Point3::new(1e4, 0.0, 0.0)));
-    let scaled = |s: f64, o: f64| disc.iter().map(|p| *p * s + Point3::splat(o)).collect::<Vec<_>>();
-    let mut with_nan = disc.clone();
-    with_nan[7].x = f64::NAN;
-    let cases: Vec<(&str, Vec<Point3>, Expect)> = vec![
-        ("0 points", vec![], Expect::TooFewPoints),
-        ("1 point", vec![Point3::ZERO], Expect::TooFewPoints),
-        ("2 points", vec![Point3::ZERO, Point3::X], Expect::TooFewPoints),
-        ("3 points", vec![Point3::ZERO, Point3::X, Point3::Y], Expect::TooFewPoints),
-        ("all identical", vec![Point3::splat(1.5); 500], Expect::Normals),
-        ("collinear", (0..500).map(|i| Point3::new(i as f64, 2.0 * i as f64, 0.0)).collect(), Expect::Normals),
-        ("10% exact duplicates", duplicated, Expect::Loops(1)),
-        ("two far-apart clusters", clusters, Expect::Loops(2)),
-        ("scale 1e-9", scaled(1e-9, 0.0), Expect::Loops(1)),
-        ("scale 1e9", scaled(1e9, 0.0), Expect::Loops(1)),
-        ("UTM-like offset", scaled(1.0, 5e6), Expect::Loops(1)),
-        ("NaN mixed in", with_nan, Expect::NonFinite(7)),
-        ("k larger than n", disc[..10].to_vec(), Expect::TooFewPoints),
-    ];
+    let cases = shapes::degenerate_clouds().into_iter().map(|(name, pts)| {
+        let expect = match name {
+            "all identical" | "collinear" => Expect::Normals,
+            "10% exact duplicates" | "scale 1e-9" | "scale 1e9" | "UTM-like offset" => Expect::Loops(1),
+            "two far-apart clusters" => Expect::Loops(2),
+            "NaN mixed in" => Expect::NonFinite(7),
+            _ => Expect::TooFewPoints,
+        };
+        (name, pts, expect)
+    });
     for (name, pts, expect) in cases {
         let result = boundary_loops(&pts, None, &BoundaryParams::default(), &NoProgress);
         let outcome = match &result {

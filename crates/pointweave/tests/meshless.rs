@@ -191,30 +191,21 @@ fn degenerate_clouds_give_a_mesh_or_a_named_error() {
         /// An error whose message contains this.
         Error(&'static str),
     }
-    let disc = shapes::disc_height_field(2000, 3).points;
-    let mut duplicated = disc.clone();
-    duplicated.extend(disc.iter().step_by(10).copied());
-    let mut clusters = disc.clone();
-    clusters.extend(disc.iter().map(|p| *p + Point3::new(1e4, 0.0, 0.0)));
-    let scaled = |s: f64, o: f64| disc.iter().map(|p| *p * s + Point3::splat(o)).collect::<Vec<_>>();
-    let mut with_nan = disc.clone();
-    with_nan[7].x = f64::NAN;
-    let cases: Vec<(&str, Vec<Point3>, Expect)> = vec![
-        ("0 points", vec![], Expect::Error("too few")),
-        ("1 point", vec![Point3::ZERO], Expect::Error("too few")),
-        ("2 points", vec![Point3::ZERO, Point3::X], Expect::Error("too few")),
-        ("3 points", vec![Point3::ZERO, Point3::X, Point3::Y], Expect::Error("too few")),
-        ("all identical", vec![Point3::splat(1.5); 500], Expect::Error("identical")),
-        ("collinear", (0..500).map(|i| Point3::new(i as f64, 2.0 * i as f64, 0.0)).collect(), Expect::Error("plane")),
-        ("closed (sphere)", shapes::sphere(2000, 1.0, 5).points, Expect::Error("disc-like")),
-        ("10% exact duplicates", duplicated, Expect::Mesh(1)),
-        ("two far-apart clusters", clusters, Expect::Error("several pieces")),
-        ("scale 1e-9", scaled(1e-9, 0.0), Expect::Mesh(1)),
-        ("scale 1e9", scaled(1e9, 0.0), Expect::Mesh(1)),
-        ("UTM-like offset", scaled(1.0, 5e6), Expect::Mesh(1)),
-        ("NaN mixed in", with_nan, Expect::Error("point 7")),
-        ("k larger than n", disc[..10].to_vec(), Expect::Error("too few")),
-    ];
+    let mut cases: Vec<(&str, Vec<Point3>, Expect)> = shapes::degenerate_clouds()
+        .into_iter()
+        .map(|(name, pts)| {
+            let expect = match name {
+                "all identical" => Expect::Error("identical"),
+                "collinear" => Expect::Error("plane"),
+                "10% exact duplicates" | "scale 1e-9" | "scale 1e9" | "UTM-like offset" => Expect::Mesh(1),
+                "two far-apart clusters" => Expect::Error("several pieces"),
+                "NaN mixed in" => Expect::Error("point 7"),
+                _ => Expect::Error("too few"),
+            };
+            (name, pts, expect)
+        })
+        .collect();
+    cases.push(("closed (sphere)", shapes::sphere(2000, 1.0, 5).points, Expect::Error("disc-like")));
     for (name, pts, expect) in cases {
         let result = holes(&pts, None, &HolesParams::default(), &NoProgress);
         let outcome = match &result {
