@@ -420,6 +420,37 @@ pub fn points_from_f32_le(bytes: &[u8], max: usize) -> Vec<Point3> {
         .collect()
 }
 
+/// The degenerate clouds of issue 9's table, by name, each derived from the 2000-point
+/// [`disc_height_field`] (seed 3): 0–3 points, all identical, collinear, 10% exact duplicates
+/// (every tenth point repeated at the end), two far-apart copies (offset 10⁴ in x), the disc
+/// scaled by 1e-9 and 1e9, shifted by a UTM-like offset (5·10⁶ on every axis), a NaN at point 7,
+/// and 10 points (fewer than k = 16 neighbours).
+pub fn degenerate_clouds() -> Vec<(&'static str, Vec<Point3>)> {
+    let disc = disc_height_field(2000, 3).points;
+    let mut duplicated = disc.clone();
+    duplicated.extend(disc.iter().step_by(10).copied());
+    let mut clusters = disc.clone();
+    clusters.extend(disc.iter().map(|p| *p + Point3::new(1e4, 0.0, 0.0)));
+    let scaled = |s: f64, o: f64| disc.iter().map(|p| *p * s + Point3::splat(o)).collect::<Vec<_>>();
+    let mut with_nan = disc.clone();
+    with_nan[7].x = f64::NAN;
+    vec![
+        ("0 points", vec![]),
+        ("1 point", vec![Point3::ZERO]),
+        ("2 points", vec![Point3::ZERO, Point3::X]),
+        ("3 points", vec![Point3::ZERO, Point3::X, Point3::Y]),
+        ("all identical", vec![Point3::splat(1.5); 500]),
+        ("collinear", (0..500).map(|i| Point3::new(i as f64, 2.0 * i as f64, 0.0)).collect()),
+        ("10% exact duplicates", duplicated),
+        ("two far-apart clusters", clusters),
+        ("scale 1e-9", scaled(1e-9, 0.0)),
+        ("scale 1e9", scaled(1e9, 0.0)),
+        ("UTM-like offset", scaled(1.0, 5e6)),
+        ("NaN mixed in", with_nan),
+        ("k larger than n", disc[..10].to_vec()),
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -710,35 +741,4 @@ mod tests {
         assert_eq!(uniform_cube(50, 1), uniform_cube(50, 1));
         assert_ne!(uniform_cube(50, 1), uniform_cube(50, 2));
     }
-}
-
-/// The degenerate clouds of issue 9's table, by name, each derived from the 2000-point
-/// [`disc_height_field`] (seed 3): 0–3 points, all identical, collinear, 10% exact duplicates
-/// (every tenth point repeated at the end), two far-apart copies (offset 10⁴ in x), the disc
-/// scaled by 1e-9 and 1e9, shifted by a UTM-like offset (5·10⁶ on every axis), a NaN at point 7,
-/// and 10 points (fewer than k = 16 neighbours).
-pub fn degenerate_clouds() -> Vec<(&'static str, Vec<Point3>)> {
-    let disc = disc_height_field(2000, 3).points;
-    let mut duplicated = disc.clone();
-    duplicated.extend(disc.iter().step_by(10).copied());
-    let mut clusters = disc.clone();
-    clusters.extend(disc.iter().map(|p| *p + Point3::new(1e4, 0.0, 0.0)));
-    let scaled = |s: f64, o: f64| disc.iter().map(|p| *p * s + Point3::splat(o)).collect::<Vec<_>>();
-    let mut with_nan = disc.clone();
-    with_nan[7].x = f64::NAN;
-    vec![
-        ("0 points", vec![]),
-        ("1 point", vec![Point3::ZERO]),
-        ("2 points", vec![Point3::ZERO, Point3::X]),
-        ("3 points", vec![Point3::ZERO, Point3::X, Point3::Y]),
-        ("all identical", vec![Point3::splat(1.5); 500]),
-        ("collinear", (0..500).map(|i| Point3::new(i as f64, 2.0 * i as f64, 0.0)).collect()),
-        ("10% exact duplicates", duplicated),
-        ("two far-apart clusters", clusters),
-        ("scale 1e-9", scaled(1e-9, 0.0)),
-        ("scale 1e9", scaled(1e9, 0.0)),
-        ("UTM-like offset", scaled(1.0, 5e6)),
-        ("NaN mixed in", with_nan),
-        ("k larger than n", disc[..10].to_vec()),
-    ]
 }
