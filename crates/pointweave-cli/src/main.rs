@@ -70,6 +70,13 @@ fn main() -> ExitCode {
             *last = Some(format!("{place}: {msg}"));
         }
     }));
+    // Ctrl-C stops at once: the temporary file of a write in progress is removed (an existing
+    // output is never touched before the final rename), and the exit code is 130.
+    let _ = ctrlc::set_handler(|| {
+        pointweave::io::atomic::remove_unfinished();
+        eprintln!("error: interrupted");
+        std::process::exit(130);
+    });
     let result = std::panic::catch_unwind(|| run(cli));
     match result {
         Ok(Ok(())) => ExitCode::SUCCESS,

@@ -535,3 +535,30 @@ fn every_command_writes_the_same_bytes_for_any_thread_count_and_run() {
         assert_eq!(outputs[1], outputs[2], "{name}: two runs differ");
     }
 }
+
+/// Issue 9: Ctrl-C (SIGINT) stops a long run at once with exit code 130, leaves no temporary
+/// file, and does not touch an existing output.
+#[test]
+fn sigint_stops_a_long_run_and_leaves_the_existing_output_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("big.xyz");
+    write_xyz(&input, &shapes::disc_height_field(400_000, 9).points);
+    let out = dir.path().join("out.ply");
+    std::fs::write(&out, b"the previous result").unwrap();
+    let child = bin()
+        .args(["mesh", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "-j", "2"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let started = std::time::Instant::now();
+    let killed = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(killed.success());
+    let o = child.wait_with_output().unwrap();
+    let waited = started.elapsed().as_secs_f64();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    assert!(stderr(&o).contains("interrupted"), "{}", stderr(&o));
+    assert!(waited < 2.0, "took {waited} s to stop");
+    assert_eq!(std::fs::read(&out).unwrap(), b"the previous result");
+    assert_dir_holds_only(dir.path(), &["big.xyz", "out.ply"]);
+}
