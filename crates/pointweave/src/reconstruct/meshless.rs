@@ -23,9 +23,12 @@
 //!    ([`Triangulation::fallback_points`]).
 //! 5. **Solve** (§6.3–§6.5): interior points first, boundary columns moved to the right-hand
 //!    side (`param::convex_combination_map_from_rows`), then `linalg::solve_sparse`: a
-//!    fill-reducing ordering and one sparse LU (Cholesky for the symmetric uniform weights)
-//!    serving both coordinates, or BiCGSTAB when the factor would exceed the memory budget. The
-//!    report names the solver, the factor's nonzeros and its memory.
+//!    fill-reducing ordering (COLAMD) and one sparse LU serving both coordinates — every weight
+//!    kind here gives a nonsymmetric matrix, since Delaunay and kNN stencils are not symmetric —
+//!    or BiCGSTAB when the factor would exceed the memory budget. The report names the solver,
+//!    why it was chosen, the residuals and the times (the factor's nonzeros for a Cholesky
+//!    factor only: faer does not report an LU factor's). At a million points the LU is two thirds
+//!    of the run and most of its memory (benches/README.md).
 //! 6. **Triangulation**: the 2D Delaunay triangulation of all parameter points
 //!    (`reconstruct::planar`), whose connectivity is the 3D mesh. It is planar by construction,
 //!    so the mesh is a disc whatever the parameterization; a poor parameterization shows as long
