@@ -140,16 +140,12 @@ fn sheets_with_holes_keep_every_hole_open() {
                 for tri in &r.triangulation.mesh.triangles {
                     let c = tri.iter().map(|&i| r.triangulation.mesh.vertices[i as usize]).sum::<Point3>() / 3.0;
                     for &([cx, cy], rad) in &hl {
-                        let radii: Vec<f64> = tri
-                            .iter()
-                            .map(|&i| {
-                                let p = r.triangulation.mesh.vertices[i as usize];
-                                (p.x - cx).hypot(p.y - cy) / spacing
-                            })
-                            .collect();
-                        if (c.x - cx).hypot(c.y - cy) < rad {
-                            println!("SPAN {label}: triangle {tri:?} spans a hole: centroid at {} spacings, radius {} spacings, vertices at {radii:?}, loop member {:?}", (c.x - cx).hypot(c.y - cy) / spacing, rad / spacing, tri.map(|i| r.hole_loops.iter().position(|l| l.contains(&i))));
-                        }
+                        assert!(
+                            (c.x - cx).hypot(c.y - cy) >= rad,
+                            "{label}: triangle {tri:?} spans a hole (centroid {:.2} spacings from the centre of a hole of radius {:.2})",
+                            (c.x - cx).hypot(c.y - cy) / spacing,
+                            rad / spacing
+                        );
                     }
                 }
             }

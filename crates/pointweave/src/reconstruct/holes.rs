@@ -240,7 +240,11 @@ fn attempt(
     }
     let (rows, fallback_points) = interior_rows(&aug, &fixed, params.meshless.weights)?;
     lap("weights", &mut stage_seconds);
-    let map = convex_combination_map_from_rows(&rows, &outer_loop, &positions, &params.meshless.solver)?;
+    // The solve reports no counts: a named stage (a spinner in the CLI) shows that it runs.
+    progress.start("parameterization solve", 0);
+    let map = convex_combination_map_from_rows(&rows, &outer_loop, &positions, &params.meshless.solver);
+    progress.finish();
+    let map = map?;
     lap("solve", &mut stage_seconds);
 
     // Constrained triangulation; holes and virtual points out. A real point that the map put

@@ -268,7 +268,11 @@ pub fn meshless(
     }
     let (rows, fallback_points) = interior_rows(&sample, &fixed, params.weights)?;
     lap("weights", &mut stage_seconds);
-    let map = convex_combination_map_from_rows(&rows, &outer_loop, &positions, &params.solver)?;
+    // The solve reports no counts: a named stage (a spinner in the CLI) shows that it runs.
+    progress.start("parameterization solve", 0);
+    let map = convex_combination_map_from_rows(&rows, &outer_loop, &positions, &params.solver);
+    progress.finish();
+    let map = map?;
     lap("solve", &mut stage_seconds);
     let planar = delaunay_2d(&map.uv)?;
     let mesh = TriMesh { vertices: points.to_vec(), triangles: planar.triangles };
