@@ -164,6 +164,88 @@ pub fn conjugate_gradient(a: &CsrMatrix, b: &[f64], x0: Option<&[f64]>, params: 
     finish(a, b, x, max_iterations, params.tolerance, Some("iteration limit"))
 }
 
+/// [`conjugate_gradient`] for several right-hand sides at once: the same recurrences, one per
+/// column, with the products `A p` of all unconverged columns fused into one pass over the
+/// matrix ([`CsrMatrix::mul_vecs`]); a column stops when it converges. For a memory-bound
+/// matrix (the normal equations of chapter 9, three coordinates) this reads the matrix once per
+/// iteration instead of three times.
+///
+/// # Panics
+/// If `A` is not square or the vector lengths differ from its size (caller bugs).
+pub fn conjugate_gradient_block(
+    a: &CsrMatrix,
+    rhs: &[&[f64]],
+    x0: Option<&[&[f64]]>,
+    params: &IterativeParams,
+) -> Vec<IterativeSolution> {
+    struct Column {
+        x: Vec<f64>,
+        r: Vec<f64>,
+        z: Vec<f64>,
+        p: Vec<f64>,
+        rz: f64,
+        bn: f64,
+        done: Option<(usize, Option<&'static str>)>,
+    }
+    let mut finished: Vec<Option<IterativeSolution>> = vec![None; rhs.len()];
+    let mut columns: Vec<(usize, Column)> = Vec::new();
+    let mut inv_diag = Vec::new();
+    let mut max_iterations = 0;
+    for (c, b) in rhs.iter().enumerate() {
+        match start(a, b, x0.map(|x| x[c]), params) {
+            Err(done) => finished[c] = Some(done),
+            Ok((x, d, bn, limit)) => {
+                inv_diag = d;
+                max_iterations = limit;
+                let r = residual(a, &x, b);
+                let z: Vec<f64> = r.iter().zip(&inv_diag).map(|(ri, di)| ri * di).collect();
+                let rz = dot(&r, &z);
+                columns.push((c, Column { x, p: z.clone(), z, r, rz, bn, done: None }));
+            }
+        }
+    }
+    for it in 0..max_iterations {
+        for (_, col) in columns.iter_mut().filter(|(_, c)| c.done.is_none()) {
+            if norm(&col.r) <= params.tolerance * col.bn {
+                col.done = Some((it, None));
+            }
+        }
+        let active: Vec<usize> = (0..columns.len()).filter(|&k| columns[k].1.done.is_none()).collect();
+        if active.is_empty() {
+            break;
+        }
+        let ps: Vec<&[f64]> = active.iter().map(|&k| columns[k].1.p.as_slice()).collect();
+        let aps = a.mul_vecs(&ps);
+        for (&k, ap) in active.iter().zip(aps) {
+            let col = &mut columns[k].1;
+            let pap = dot(&col.p, &ap);
+            if pap <= 0.0 || !pap.is_finite() {
+                col.done = Some((it, Some("p·Ap ≤ 0: the matrix is not positive definite")));
+                continue;
+            }
+            let alpha = col.rz / pap;
+            axpy(alpha, &col.p, &mut col.x);
+            axpy(-alpha, &ap, &mut col.r);
+            col.z
+                .par_iter_mut()
+                .zip(&col.r)
+                .zip(&inv_diag)
+                .with_min_len(DOT_CHUNK)
+                .for_each(|((zi, ri), di)| *zi = ri * di);
+            let rz_next = dot(&col.r, &col.z);
+            let beta = rz_next / col.rz;
+            col.rz = rz_next;
+            let z = &col.z;
+            col.p.par_iter_mut().zip(z).with_min_len(DOT_CHUNK).for_each(|(pi, zi)| *pi = zi + beta * *pi);
+        }
+    }
+    for (c, col) in columns {
+        let (iterations, breakdown) = col.done.unwrap_or((max_iterations, Some("iteration limit")));
+        finished[c] = Some(finish(a, rhs[c], col.x, iterations, params.tolerance, breakdown));
+    }
+    finished.into_iter().map(|s| s.expect("every column finished")).collect()
+}
+
 /// Solves `A x = b` for a general square `A` by BiCGSTAB (van der Vorst) with the Jacobi
 /// preconditioner, from `x0` (zero when `None`).
 ///
@@ -358,6 +440,28 @@ mod tests {
         let ind = CsrMatrix::from_rows(2, vec![vec![(0, 1.0)], vec![(1, -1.0)]]).unwrap();
         let s = conjugate_gradient(&ind, &[1.0, 1.0], None, &IterativeParams::default());
         assert!(!s.converged && s.breakdown.is_some_and(|m| m.contains("positive definite")), "{s:?}");
+    }
+
+    #[test]
+    fn block_cg_matches_column_by_column_cg() {
+        let mut rng = Rng::new(41);
+        let a = system(&mut rng, 300, true);
+        let rhs: Vec<Vec<f64>> = (0..3).map(|_| (0..300).map(|_| rng.range(-1.0, 1.0)).collect()).collect();
+        let mut with_zero = rhs.clone();
+        with_zero[1] = vec![0.0; 300];
+        let params = IterativeParams { tolerance: 1e-12, max_iterations: None };
+        for b in [&rhs, &with_zero] {
+            let refs: Vec<&[f64]> = b.iter().map(Vec::as_slice).collect();
+            let block = conjugate_gradient_block(&a, &refs, None, &params);
+            for (c, s) in block.iter().enumerate() {
+                let single = conjugate_gradient(&a, refs[c], None, &params);
+                assert!(s.converged && single.converged);
+                assert_eq!(s.iterations, single.iterations, "column {c}");
+                for (u, v) in s.x.iter().zip(&single.x) {
+                    assert!((u - v).abs() <= 1e-13 * (1.0 + v.abs()));
+                }
+            }
+        }
     }
 
     #[test]

@@ -22,7 +22,7 @@ pub mod sparse;
 
 pub use direct::{Cholesky, CholeskySymbolic, DirectError, FillOrdering, LuFactor};
 pub use eigen3::{symmetric_eigen3, symmetric_eigen3_jacobi, symmetric_eigenvalues3, SymmetricEigen3};
-pub use krylov::{bicgstab, conjugate_gradient, IterativeParams, IterativeSolution};
+pub use krylov::{bicgstab, conjugate_gradient, conjugate_gradient_block, IterativeParams, IterativeSolution};
 pub use median::median;
 pub use solve::{solve_sparse, SolveError, SolverChoice, SolverParams, SolverReport, SparseSolution};
 pub use sparse::{CsrMatrix, SparseError};

@@ -191,7 +191,7 @@ pub struct SparseSolution {
 }
 
 /// Half the available memory in bytes (Linux `MemAvailable`), or 4 GiB.
-fn default_budget() -> usize {
+pub(crate) fn default_budget() -> usize {
     let available = std::fs::read_to_string("/proc/meminfo").ok().and_then(|s| {
         s.lines()
             .find(|l| l.starts_with("MemAvailable:"))

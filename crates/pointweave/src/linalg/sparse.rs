@@ -168,6 +168,91 @@ impl CsrMatrix {
             .collect()
     }
 
+    /// `Aᵀ`, in CSR form (the rows of `Aᵀ` list their entries in increasing column order, as
+    /// always). Sequential and exact: one counting pass and one scatter.
+    pub fn transpose(&self) -> CsrMatrix {
+        let mut counts = vec![0usize; self.cols + 1];
+        for &j in &self.indices {
+            counts[j as usize + 1] += 1;
+        }
+        for j in 0..self.cols {
+            counts[j + 1] += counts[j];
+        }
+        let offsets = counts.clone();
+        let mut next = counts;
+        let mut indices = vec![0u32; self.nnz()];
+        let mut values = vec![0.0; self.nnz()];
+        for i in 0..self.rows() {
+            let (cols, vals) = self.row(i);
+            for (&j, &v) in cols.iter().zip(vals) {
+                let at = next[j as usize];
+                indices[at] = i as u32;
+                values[at] = v;
+                next[j as usize] += 1;
+            }
+        }
+        CsrMatrix { cols: self.rows(), offsets, indices, values }
+    }
+
+    /// The Gram matrix `AᵀA` (`cols × cols`, symmetric), with the diagonal stored in every row
+    /// even where it is zero (so that adding a diagonal keeps the pattern). Row `i` is
+    /// `Σ_r a_ri · (row r of A)`, accumulated in increasing `r`: the same bits for any thread
+    /// count. `transpose` must be `A`'s ([`CsrMatrix::transpose`]).
+    pub fn gram(&self, transpose: &CsrMatrix) -> CsrMatrix {
+        let n = self.cols;
+        let scratch = || (vec![0.0f64; n], vec![false; n], Vec::<u32>::new());
+        let built = CsrMatrix::try_from_row_fn(n, n, scratch, |(acc, seen, touched), i, row| {
+            touched.clear();
+            seen[i] = true;
+            touched.push(i as u32);
+            let (rs, ars) = transpose.row(i);
+            for (&r, &a_ri) in rs.iter().zip(ars) {
+                let (cols, vals) = self.row(r as usize);
+                for (&j, &v) in cols.iter().zip(vals) {
+                    if !seen[j as usize] {
+                        seen[j as usize] = true;
+                        touched.push(j);
+                    }
+                    acc[j as usize] += a_ri * v;
+                }
+            }
+            for &j in touched.iter() {
+                row.push((j, acc[j as usize]));
+                acc[j as usize] = 0.0;
+                seen[j as usize] = false;
+            }
+            Ok::<(), std::convert::Infallible>(())
+        });
+        match built {
+            Ok(m) => m.expect("columns are in range"),
+            Err(never) => match never {},
+        }
+    }
+
+    /// `y_c = A x_c` for every vector of `xs` in one pass over the matrix (the matrix is read
+    /// once for all of them, which is what a memory-bound product costs); rows in parallel, each
+    /// row summed in column order, so the result does not depend on the number of threads.
+    ///
+    /// # Panics
+    /// If a vector's length differs from `cols` (a caller bug).
+    pub fn mul_vecs(&self, xs: &[&[f64]]) -> Vec<Vec<f64>> {
+        assert!(xs.iter().all(|x| x.len() == self.cols), "vector length");
+        let k = xs.len();
+        let n = self.rows();
+        let mut flat = vec![0.0; n * k];
+        flat.par_chunks_mut(k.max(1)).with_min_len(1024).enumerate().for_each(|(i, out)| {
+            let (cols, vals) = self.row(i);
+            for (c, x) in xs.iter().enumerate() {
+                let mut sum = 0.0;
+                for (&j, &v) in cols.iter().zip(vals) {
+                    sum += v * x[j as usize];
+                }
+                out[c] = sum;
+            }
+        });
+        (0..k).map(|c| (0..n).map(|i| flat[i * k + c]).collect()).collect()
+    }
+
     /// The maximum absolute row sum `‖A‖∞`.
     pub fn norm_inf(&self) -> f64 {
         (0..self.rows()).map(|i| self.row(i).1.iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max)
@@ -230,6 +315,32 @@ pub(crate) fn backward_error(a_norm: f64, x: &[f64], b: &[f64], r: &[f64]) -> f6
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn transpose_and_gram_match_dense_products() {
+        let a = CsrMatrix::from_rows(
+            4,
+            vec![vec![(0, 1.0), (2, -2.0)], vec![], vec![(1, 3.0), (3, 0.5)], vec![(0, 4.0), (1, 1.0), (3, -1.0)]],
+        )
+        .unwrap();
+        let t = a.transpose();
+        t.validate().unwrap();
+        for i in 0..4 {
+            for j in 0..4 {
+                assert_eq!(t.get(j, i), a.get(i, j));
+            }
+        }
+        let g = a.gram(&t);
+        g.validate().unwrap();
+        for i in 0..4 {
+            assert!(g.row(i).0.contains(&(i as u32)), "diagonal stored");
+            for j in 0..4 {
+                let dense: f64 = (0..4).map(|r| a.get(r, i) * a.get(r, j)).sum();
+                assert_eq!(g.get(i, j), dense);
+            }
+        }
+        assert!(g.is_symmetric());
+    }
 
     #[test]
     fn rows_are_sorted_summed_and_multiplied() {
