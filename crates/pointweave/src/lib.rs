@@ -24,6 +24,9 @@
 //! 6. [`surface`] bundles the oriented sample (neighbourhoods, normals, frames, Delaunay stars)
 //!    that [`boundary`] (ordered boundary loops, chapter 5) and [`reconstruct`] (interpolating
 //!    triangulations: meshless parameterization and clouds with holes, chapters 6–7) share.
+//! 7. [`smooth`] smooths anything defined on a graph (clouds, meshes, curve networks, signals) by
+//!    Tikhonov regularization of the generalized Laplacian, with λ chosen from a deviation budget
+//!    (a noise level, given or estimated; an SSE; a maximum deviation per point; chapter 9).
 //!
 //! ## Conventions
 //!
@@ -48,6 +51,7 @@ pub mod normals;
 pub mod param;
 pub mod progress;
 pub mod reconstruct;
+pub mod smooth;
 pub mod spatial;
 pub mod surface;
 pub mod types;

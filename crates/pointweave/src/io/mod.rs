@@ -19,6 +19,7 @@ pub mod off;
 pub mod par_text;
 pub mod pcd;
 pub mod ply;
+pub mod signal;
 pub mod stl;
 pub mod xyz;
 

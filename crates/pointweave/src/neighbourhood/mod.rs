@@ -75,6 +75,22 @@ impl Neighbourhoods {
         &self.indices[self.offsets[i]..self.offsets[i + 1]]
     }
 
+    /// The first (nearest) `k` neighbours of every point: the kNN neighbourhoods for a smaller
+    /// `k`, from a query with a larger one (equal to querying `k` directly, ties included,
+    /// because results are sorted by distance then index).
+    pub fn truncated(&self, k: usize) -> Neighbourhoods {
+        let mut out = Neighbourhoods { offsets: Vec::with_capacity(self.offsets.len()), ..Default::default() };
+        out.offsets.push(0);
+        for i in 0..self.len() {
+            let r = self.offsets[i]..self.offsets[i + 1];
+            let take = r.len().min(k);
+            out.indices.extend_from_slice(&self.indices[r.start..r.start + take]);
+            out.distances.extend_from_slice(&self.distances[r.start..r.start + take]);
+            out.offsets.push(out.indices.len());
+        }
+        out
+    }
+
     /// Distances of the neighbours of point `i`, in the order of [`Neighbourhoods::of`].
     pub fn distances_of(&self, i: usize) -> &[f64] {
         &self.distances[self.offsets[i]..self.offsets[i + 1]]
