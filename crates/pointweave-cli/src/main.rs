@@ -40,6 +40,10 @@ enum Command {
     Boundary(cmd::boundary::BoundaryArgs),
     /// Interpolating triangulation of a point cloud (meshless parameterization for disc-like clouds).
     Mesh(cmd::mesh::MeshArgs),
+    /// Smooths a cloud, mesh, curve network or signal within a deviation budget (Tikhonov on the Laplacian).
+    Smooth(cmd::smooth::SmoothArgs),
+    /// The smooth average of two point clouds (paired point for point, or smoothed together).
+    Average(cmd::average::AverageArgs),
 }
 
 /// The message of the last panic (see the hook in `main`).
@@ -101,6 +105,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Graph(a) => cmd::graph::run(a),
         Command::Param(a) => cmd::param::run(a),
         Command::Curve(a) => cmd::curve::run(a),
+        Command::Smooth(a) => cmd::smooth::run(a),
+        Command::Average(a) => cmd::average::run(a),
         Command::Boundary(a) => cmd::boundary::run(a),
         Command::Mesh(a) => cmd::mesh::run(a),
     }

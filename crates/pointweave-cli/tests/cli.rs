@@ -498,6 +498,10 @@ fn every_command_writes_the_same_bytes_for_any_thread_count_and_run() {
     write_xyz(&dir.path().join("spiral.xyz"), &spiral.points);
     let disc_mesh = repo_file("testdata/patch-20.off").to_str().unwrap().to_string();
     let bunny = repo_file("testdata/bunny.off").to_str().unwrap().to_string();
+    write_xyz(&dir.path().join("noisy.xyz"), &shapes::add_noise(&shapes::sphere(3000, 1.0, 5), 0.01, 6).points);
+    let signal: String =
+        (0..500).map(|i| format!("{}\n", (i as f64 / 40.0).sin() + 0.1 * ((i * 7919) % 13) as f64 / 13.0)).collect();
+    std::fs::write(dir.path().join("signal.csv"), signal).unwrap();
     let cases: Vec<(&str, Vec<String>, &str)> = vec![
         ("convert", vec![bunny.clone()], "ply"),
         ("normals", vec![d("sphere.xyz")], "ply"),
@@ -512,6 +516,15 @@ fn every_command_writes_the_same_bytes_for_any_thread_count_and_run() {
         ("boundary-obj", vec![d("disc.xyz")], "obj"),
         ("mesh-meshless", vec![d("disc.xyz"), "--method".into(), "meshless".into()], "ply"),
         ("mesh-holes", vec![d("disc.xyz"), "--method".into(), "holes".into()], "ply"),
+        ("smooth-cloud", vec![d("noisy.xyz")], "ply"),
+        ("smooth-cholesky", vec![d("noisy.xyz"), "--solver".into(), "cholesky".into()], "ply"),
+        ("smooth-feature", vec![d("noisy.xyz"), "--laplacian".into(), "feature".into()], "ply"),
+        ("smooth-delaunay", vec![d("noisy.xyz"), "--stencil".into(), "delaunay".into()], "ply"),
+        ("smooth-mesh", vec![bunny.clone(), "--sigma".into(), "0.001".into()], "off"),
+        ("smooth-signal", vec![d("signal.csv")], "csv"),
+        ("smooth-maxdev", vec![d("noisy.xyz"), "--max-deviation".into(), "0.01".into()], "xyz"),
+        ("average", vec![d("noisy.xyz"), d("sphere.xyz")], "ply"),
+        ("average-paired", vec![d("noisy.xyz"), d("sphere.xyz"), "--paired".into()], "ply"),
     ];
     for (name, args, ext) in cases {
         let command = name.split('-').next().unwrap();
@@ -561,4 +574,149 @@ fn sigint_stops_a_long_run_and_leaves_the_existing_output_alone() {
     assert!(waited < 2.0, "took {waited} s to stop");
     assert_eq!(std::fs::read(&out).unwrap(), b"the previous result");
     assert_dir_holds_only(dir.path(), &["big.xyz", "out.ply"]);
+}
+
+/// Issue 8: `smooth` on each input kind, with its budgets, reports and refusals.
+#[test]
+fn smooth_meets_its_budgets_on_every_input_kind() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let json = |o: &Output| -> serde_json::Value {
+        assert!(o.status.success(), "{}", stderr(o));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    // A noisy sphere: σ given and estimated; the radial error drops, SSE meets its target.
+    let truth = shapes::sphere(6000, 1.0, 8);
+    let noisy = shapes::add_noise(&truth, 0.005, 9);
+    write_xyz(&dir.path().join("noisy.xyz"), &noisy.points);
+    let rms = |path: &str| {
+        let c = pointweave::io::read(Path::new(path)).unwrap().cloud.positions;
+        (c.iter().map(|p| (p.length() - 1.0).powi(2)).sum::<f64>() / c.len() as f64).sqrt()
+    };
+    let before = rms(&d("noisy.xyz"));
+    for sigma in ["0.005", "auto"] {
+        let r = json(&run(&["smooth", &d("noisy.xyz"), "-o", &d("out.ply"), "--sigma", sigma, "--json"]));
+        assert_eq!(r["kind"], "point cloud");
+        assert_eq!(r["target_met"], true);
+        // A noise level budgets the normal part of the deviation.
+        assert_eq!(r["deviation"], "normal");
+        let (sse, target) = (r["normal_sse"].as_f64().unwrap(), r["target_sse"].as_f64().unwrap());
+        assert!((sse / target - 1.0).abs() <= 1e-3, "σ {sigma}: SSE {sse} vs {target}");
+        assert!(rms(&d("out.ply")) < 0.6 * before, "σ {sigma}");
+        assert_eq!(r["sigma"]["estimated"], sigma == "auto");
+        for key in ["lambda", "max_deviation", "roughness_before", "roughness_after", "solver", "solves", "stages"] {
+            assert!(!r[key].is_null(), "{key} missing: {r}");
+        }
+    }
+    // Max deviation: every point within E of its input.
+    let r = json(&run(&["smooth", &d("noisy.xyz"), "-o", &d("maxdev.xyz"), "--max-deviation", "0.004", "--json"]));
+    let out = pointweave::io::read(Path::new(&d("maxdev.xyz"))).unwrap().cloud.positions;
+    let worst = out.iter().zip(&noisy.points).map(|(a, b)| (*a - *b).length()).fold(0.0, f64::max);
+    assert!(worst <= 0.004 * (1.0 + 1e-6), "max deviation {worst}");
+    assert!(r["max_deviation"].as_f64().unwrap() <= 0.004 * (1.0 + 1e-6));
+    // λ = ∞ on a closed cloud: its centroid.
+    let r = json(&run(&["smooth", &d("noisy.xyz"), "-o", &d("inf.xyz"), "--lambda", "inf", "--json"]));
+    assert_eq!(r["lambda"], "inf");
+    let out = pointweave::io::read(Path::new(&d("inf.xyz"))).unwrap().cloud.positions;
+    assert!(out.windows(2).all(|w| w[0] == w[1]));
+    // A mesh keeps its faces; the bunny with its boundary fixed keeps those vertices.
+    let bunny = repo_file("testdata/patch-20.off");
+    let input = pointweave::io::read(&bunny).unwrap();
+    let r = json(&run(&[
+        "smooth",
+        bunny.to_str().unwrap(),
+        "-o",
+        &d("mesh.off"),
+        "--lambda",
+        "5",
+        "--fixed-boundary",
+        "--json",
+    ]));
+    assert_eq!((r["kind"].as_str(), r["weights"].as_str()), (Some("mesh"), Some("mean-value")));
+    let out = pointweave::io::read(Path::new(&d("mesh.off"))).unwrap();
+    assert_eq!(out.triangles, input.triangles);
+    let mesh = pointweave::TriMesh { vertices: input.cloud.positions.clone(), triangles: input.triangles.clone() };
+    let boundary: Vec<u32> =
+        pointweave::mesh::boundary_loops(&mesh).unwrap().into_iter().flat_map(|l| l.indices).collect();
+    assert!(!boundary.is_empty() && r["fixed"].as_u64() == Some(boundary.len() as u64));
+    for &v in &boundary {
+        assert_eq!(out.cloud.positions[v as usize], input.cloud.positions[v as usize]);
+    }
+    assert!(out.cloud.positions.iter().zip(&input.cloud.positions).any(|(a, b)| a != b));
+    // Polylines: a noisy planar zigzag-free curve stays in its plane, keeps its polyline.
+    let mut obj = String::new();
+    for i in 0..200 {
+        let t = i as f64 / 199.0 * 3.0;
+        let noise = 0.002 * (((i * 7919) % 17) as f64 / 17.0 - 0.5);
+        obj.push_str(&format!("v {} {} 0.5\n", t, t.sin() + noise));
+    }
+    obj.push_str(&format!("l {}\n", (1..=200).map(|i| i.to_string()).collect::<Vec<_>>().join(" ")));
+    std::fs::write(dir.path().join("curve.obj"), obj).unwrap();
+    let r = json(&run(&["smooth", &d("curve.obj"), "-o", &d("curve.out.obj"), "--sigma", "0.0006", "--json"]));
+    assert_eq!((r["kind"].as_str(), r["dimensions"].as_u64()), (Some("curves"), Some(2)));
+    let out = pointweave::io::read(Path::new(&d("curve.out.obj"))).unwrap();
+    assert_eq!(out.polylines.len(), 1);
+    assert!(out.cloud.positions.iter().all(|p| p.z == 0.5));
+    // A signal: one value per line in, one per line out.
+    let signal: String =
+        (0..400).map(|i| format!("{}\n", (i as f64 / 30.0).sin() + if i % 2 == 0 { 0.05 } else { -0.05 })).collect();
+    std::fs::write(dir.path().join("signal.csv"), format!("value\n{signal}")).unwrap();
+    let r = json(&run(&["smooth", &d("signal.csv"), "-o", &d("signal.out.csv"), "--sigma", "0.05", "--json"]));
+    assert_eq!(r["kind"], "signal");
+    let out = pointweave::io::signal::read_signal(Path::new(&d("signal.out.csv"))).unwrap();
+    assert_eq!(out.len(), 400);
+    let wiggle: f64 = out.windows(2).map(|w| (w[1] - w[0]).abs()).sum();
+    let clean: f64 = (1..400).map(|i| ((i as f64 / 30.0).sin() - ((i - 1) as f64 / 30.0).sin()).abs()).sum();
+    assert!(wiggle < 1.1 * clean, "the ±0.05 alternation is smoothed out (variation {wiggle}, clean {clean})");
+    // Refusals: usage errors exit 2, input errors 1, nothing written.
+    let fresh = tempfile::tempdir().unwrap();
+    let o = fresh.path().join("o.ply");
+    let o = o.to_str().unwrap();
+    for bad in [
+        vec!["smooth", &d("noisy.xyz"), "-o", o, "--sigma", "loud"],
+        vec!["smooth", &d("noisy.xyz"), "-o", o, "--sigma", "0.1", "--lambda", "3"],
+        vec!["smooth", &d("noisy.xyz"), "-o", o, "--weights", "mean-value"],
+        vec!["smooth", &d("noisy.xyz"), "-o", o, "--fixed-boundary"],
+        vec!["smooth", &d("noisy.xyz"), "-o", o, "--lambda", "-1"],
+        vec!["smooth", &d("signal.csv"), "-o", o, "--laplacian", "feature"],
+        vec!["smooth", &d("curve.obj"), "-o", o, "--k", "12"],
+        vec!["smooth", &d("noisy.xyz"), "-o", o, "--weights", "cotangent", "--stencil", "knn"],
+    ] {
+        assert_eq!(run(&bad).status.code(), Some(2), "{bad:?}: {}", stderr(&run(&bad)));
+    }
+    let tiny = fresh.path().join("tiny.xyz");
+    write_xyz(&tiny, &shapes::sphere(6, 1.0, 1).points);
+    assert_input_error(&run(&["smooth", tiny.to_str().unwrap(), "-o", o]), "at least 11 distinct points");
+    assert_dir_holds_only(fresh.path(), &["tiny.xyz"]);
+}
+
+/// Issue 8: `average` of two clouds, paired and as a union.
+#[test]
+fn average_of_identical_clouds_is_smoothing_with_half_the_lambda() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let noisy = shapes::add_noise(&shapes::sphere(2000, 1.0, 11), 0.01, 12);
+    write_xyz(&dir.path().join("a.xyz"), &noisy.points);
+    assert!(run(&["smooth", &d("a.xyz"), "-o", &d("half.xyz"), "--lambda", "2", "--quiet"]).status.success());
+    let half = pointweave::io::read(Path::new(&d("half.xyz"))).unwrap().cloud.positions;
+    for (mode, extra) in [("paired", vec!["--paired"]), ("union", vec![])] {
+        let out = d(&format!("{mode}.xyz"));
+        let input = d("a.xyz");
+        let mut a = vec!["average", &input, &input, "-o", &out, "--lambda", "4", "--json"];
+        a.extend(extra.iter().copied());
+        let o = run(&a);
+        assert!(o.status.success(), "{mode}: {}", stderr(&o));
+        let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(r["pairing"], mode);
+        let got = pointweave::io::read(Path::new(&out)).unwrap().cloud.positions;
+        assert_eq!(got.len(), if mode == "paired" { 2000 } else { 4000 });
+        for (i, p) in got.iter().enumerate() {
+            assert!((*p - half[i % 2000]).length() < 1e-9, "{mode}: point {i}");
+        }
+    }
+    write_xyz(&dir.path().join("b.xyz"), &noisy.points[..1000]);
+    assert_input_error(&run(&["average", &d("a.xyz"), &d("b.xyz"), "-o", &d("x.ply"), "--paired"]), "same size");
+    let o = run(&["average", &d("a.xyz"), &d("b.xyz"), "-o", &d("x.ply"), "--max-deviation", "0.1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!dir.path().join("x.ply").exists());
 }

@@ -1,5 +1,6 @@
 //! Flag groups shared by several subcommands.
 
+pub mod budget;
 pub mod common;
 pub mod output;
 

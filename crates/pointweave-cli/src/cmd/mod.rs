@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod average;
 pub mod boundary;
 pub mod check;
 pub mod convert;
@@ -9,6 +10,7 @@ pub mod info;
 pub mod mesh;
 pub mod normals;
 pub mod param;
+pub mod smooth;
 
 use std::path::Path;
 

@@ -1,0 +1,415 @@
+//! `pointweave smooth IN -o OUT [--sigma auto|S | --sse S | --lambda L | --max-deviation E]
+//! [--laplacian isotropic|feature] [--weights …] [--k K] [--fixed-boundary] [--shared-junctions]`:
+//! Tikhonov smoothing on the generalized Laplacian within a stated deviation budget (thesis
+//! chapter 9), for point clouds, meshes (faces kept), OBJ polylines and curve networks, and
+//! one-column signals (`.csv`/`.txt`/`.dat` with one value per line).
+//!
+//! What is smoothed is decided by the input: a one-column text file is a signal; a file with
+//! triangles is a mesh; one with polylines (OBJ `l`) is a curve network (points on no polyline
+//! stay where they are); anything else is a point cloud. A curve whose points all have the same
+//! `z` is smoothed in the plane (its noise has one normal direction there, not two).
+//!
+//! Normals: a cloud's normals are re-estimated on the smoothed points (PCA over 16 neighbours)
+//! and flipped to agree with the input's; a mesh's become the area-weighted normals of its
+//! smoothed faces. Colours and all other attributes are kept.
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+use pointweave::laplacian::WeightKind;
+use pointweave::progress::Progress;
+use pointweave::smooth::kinds::{columns, points_of};
+use pointweave::smooth::{
+    cloud_laplacian, feature_laplacian, mesh_laplacian, polyline_laplacian, signal_laplacian, smooth, Budget,
+    CloudStencil, FeatureParams, FixedPoints, Junctions, SmoothParams, SmoothSolver, SmoothingGraph, TikhonovOptions,
+};
+use pointweave::{Point3, TriMesh, Vector3};
+use serde_json::json;
+
+use crate::args::budget::BudgetArgs;
+use crate::args::common::CommonArgs;
+use crate::args::output::OutputArgs;
+use crate::args::UsageError;
+use crate::progress::Bar;
+use crate::report::{emit, Timings};
+
+/// Laplacian choices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum LaplacianArg {
+    /// L(n): smooths everywhere alike (the default).
+    Isotropic,
+    /// L(f): does not smooth across sharp features (creases, corners).
+    Feature,
+}
+
+/// Weight choices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum WeightsArg {
+    /// Equal weights.
+    Uniform,
+    /// Reciprocal distances (the default for clouds and curves: no sliding along the curve).
+    Reciprocal,
+    /// Cotangent weights (meshes; can be negative).
+    Cotangent,
+    /// Mean value weights (the default for meshes).
+    MeanValue,
+}
+
+/// Cloud stencil choices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum StencilArg {
+    /// Symmetrized k nearest neighbours (the default).
+    Knn,
+    /// Local Delaunay neighbourhoods.
+    Delaunay,
+}
+
+/// Solver choices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SolverArg {
+    /// Cholesky with the symbolic factor reused for every λ, CG when the factor would not fit
+    /// in memory (the default).
+    Auto,
+    /// Always sparse Cholesky.
+    Cholesky,
+    /// Always Jacobi-preconditioned conjugate gradients.
+    Cg,
+}
+
+/// Arguments of `smooth`.
+#[derive(Args, Debug)]
+pub struct SmoothArgs {
+    /// Input: point cloud, mesh, OBJ polylines, or a one-column signal (csv/txt/dat).
+    pub input: PathBuf,
+    #[command(flatten)]
+    pub output: OutputArgs,
+    #[command(flatten)]
+    pub budget: BudgetArgs,
+    /// The Laplacian.
+    #[arg(long, value_enum, default_value_t = LaplacianArg::Isotropic)]
+    pub laplacian: LaplacianArg,
+    /// L(f): neighbours whose normals (tangents) differ by more than this many degrees are cut.
+    #[arg(long, default_value_t = 35.0, value_name = "DEG")]
+    pub theta_max: f64,
+    /// L(f): damping scale in degrees.
+    #[arg(long, default_value_t = 15.0, value_name = "DEG")]
+    pub theta_sigma: f64,
+    /// Weights (default: reciprocal for clouds and curves, mean-value for meshes, uniform for
+    /// signals).
+    #[arg(long, value_enum)]
+    pub weights: Option<WeightsArg>,
+    /// Stencils of a point cloud: the symmetrized k nearest neighbours, or the local Delaunay
+    /// stars of the projected k nearest (rings: mean value weights).
+    #[arg(long, value_enum, default_value_t = StencilArg::Knn)]
+    pub stencil: StencilArg,
+    /// Neighbours per point of a cloud (default 10 for knn, 16 for delaunay).
+    #[arg(long)]
+    pub k: Option<usize>,
+    /// Meshes: keep the boundary vertices where they are.
+    #[arg(long)]
+    pub fixed_boundary: bool,
+    /// Curve networks: smooth the junctions too (by default they stay fixed).
+    #[arg(long)]
+    pub shared_junctions: bool,
+    /// Linear solver.
+    #[arg(long, value_enum, default_value_t = SolverArg::Auto)]
+    pub solver: SolverArg,
+    #[command(flatten)]
+    pub common: CommonArgs,
+}
+
+/// What kind of input is smoothed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    Cloud,
+    Mesh,
+    Curves,
+    Signal,
+}
+
+impl Kind {
+    fn name(self) -> &'static str {
+        match self {
+            Kind::Cloud => "point cloud",
+            Kind::Mesh => "mesh",
+            Kind::Curves => "curves",
+            Kind::Signal => "signal",
+        }
+    }
+}
+
+fn weight_kind(args: &SmoothArgs, kind: Kind) -> Result<WeightKind, UsageError> {
+    let w = match (args.weights, kind) {
+        (Some(WeightsArg::Uniform), _) => WeightKind::Uniform,
+        (Some(WeightsArg::Reciprocal), _) => WeightKind::Reciprocal,
+        (Some(WeightsArg::Cotangent), Kind::Mesh) => WeightKind::Cotangent,
+        (Some(WeightsArg::MeanValue), Kind::Mesh) => WeightKind::MeanValue,
+        (Some(WeightsArg::Cotangent), Kind::Cloud) if args.stencil == StencilArg::Delaunay => WeightKind::Cotangent,
+        (Some(WeightsArg::MeanValue), Kind::Cloud) if args.stencil == StencilArg::Delaunay => WeightKind::MeanValue,
+        (Some(w @ (WeightsArg::Cotangent | WeightsArg::MeanValue)), k) => {
+            return Err(UsageError(format!(
+            "--weights {}: only meshes have the ordered 1-rings these weights need; a {} takes uniform or reciprocal",
+            w.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default(),
+            k.name()
+        )))
+        }
+        (None, Kind::Mesh) => WeightKind::MeanValue,
+        (None, Kind::Cloud) if args.stencil == StencilArg::Delaunay => WeightKind::MeanValue,
+        (None, Kind::Signal) => WeightKind::Uniform,
+        (None, _) => WeightKind::Reciprocal,
+    };
+    if kind == Kind::Signal && w != WeightKind::Uniform {
+        return Err(UsageError("a signal's samples are equally spaced: only --weights uniform applies".into()));
+    }
+    Ok(w)
+}
+
+/// λ in a JSON report: the number, or `"inf"` for the limit.
+pub(crate) fn lambda_json(lambda: f64) -> serde_json::Value {
+    if lambda.is_finite() {
+        json!(lambda)
+    } else {
+        json!("inf")
+    }
+}
+
+/// λ in a summary line.
+pub(crate) fn lambda_text(lambda: f64) -> String {
+    if lambda.is_finite() {
+        format!("{lambda:.4e}")
+    } else {
+        "∞".into()
+    }
+}
+
+/// Area-weighted vertex normals of a mesh (zero for unreferenced vertices).
+fn mesh_normals(mesh: &TriMesh) -> Vec<Vector3> {
+    let mut n = vec![Vector3::ZERO; mesh.vertices.len()];
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|i| mesh.vertices[i as usize]);
+        let face = (b - a).cross(c - a);
+        for &i in t {
+            n[i as usize] += face;
+        }
+    }
+    n.into_iter().map(|v| v.normalize_or_zero()).collect()
+}
+
+/// PCA normals of the smoothed cloud, flipped to agree with the input's.
+fn cloud_normals(points: &[Point3], old: &[Vector3]) -> anyhow::Result<Vec<Vector3>> {
+    use pointweave::neighbourhood::{compute, Neighbourhood};
+    let tree = pointweave::spatial::KdTree::new(points)?;
+    let k = 16.min(points.len().saturating_sub(1)).max(1);
+    let nb = compute(&tree, Neighbourhood::Knn { k }, &pointweave::progress::NoProgress)?;
+    let pca = pointweave::normals::pca_normals(points, &nb)?;
+    Ok(pca.normals.iter().zip(old).map(|(&n, &o)| if n.dot(o) < 0.0 { -n } else { n }).collect())
+}
+
+/// Runs `smooth`.
+///
+/// # Errors
+/// Unreadable input, bad arguments, an input the smoothing cannot handle (named), failed
+/// solves, or an unwritable output.
+pub fn run(args: SmoothArgs) -> anyhow::Result<()> {
+    args.common.apply()?;
+    let budget = args.budget.budget()?;
+    let signal_in = pointweave::io::signal::is_signal_file(&args.input);
+    if !signal_in {
+        pointweave::io::Format::from_path(&args.output.output)?;
+    }
+    let name = args.input.display().to_string();
+    let mut timings = Timings::default();
+    let bar = Bar::new(args.common.show_progress());
+    // Read.
+    let (dataset, signal) = if signal_in {
+        let values = timings.time("read", || pointweave::io::signal::read_signal(&args.input))?;
+        (None, Some(values))
+    } else {
+        (Some(timings.time("read", || super::read_input(&args.input))?), None)
+    };
+    let kind = match (&dataset, &signal) {
+        (_, Some(_)) => Kind::Signal,
+        (Some(d), _) if !d.triangles.is_empty() => Kind::Mesh,
+        (Some(d), _) if !d.polylines.is_empty() => Kind::Curves,
+        _ => Kind::Cloud,
+    };
+    let weights = weight_kind(&args, kind)?;
+    if args.fixed_boundary && kind != Kind::Mesh {
+        crate::usage_bail!("--fixed-boundary applies to meshes; the input is a {}", kind.name());
+    }
+    if (args.stencil != StencilArg::Knn || args.k.is_some()) && kind != Kind::Cloud {
+        crate::usage_bail!("--stencil and --k apply to point clouds; the input is a {}", kind.name());
+    }
+    if args.shared_junctions && kind != Kind::Curves {
+        crate::usage_bail!("--shared-junctions applies to polylines; the input is a {}", kind.name());
+    }
+    if kind == Kind::Signal && args.laplacian == LaplacianArg::Feature {
+        crate::usage_bail!("--laplacian feature needs a curve or surface (normals or tangents); a signal has neither");
+    }
+    // The Laplacian.
+    bar.start("laplacian", 0);
+    let planar = dataset.as_ref().is_some_and(|d| {
+        let z = d.cloud.positions.first().map_or(0.0, |p| p.z);
+        kind == Kind::Curves && d.cloud.positions.iter().all(|p| p.z == z)
+    });
+    let graph: anyhow::Result<SmoothingGraph> = timings.time("laplacian", || {
+        Ok(match kind {
+            Kind::Signal => signal_laplacian(signal.as_ref().map_or(0, Vec::len)),
+            Kind::Mesh => {
+                let d = dataset.as_ref().expect("read");
+                let mesh = TriMesh { vertices: d.cloud.positions.clone(), triangles: d.triangles.clone() };
+                mesh_laplacian(&mesh, weights, args.fixed_boundary)?
+            }
+            Kind::Curves => {
+                let d = dataset.as_ref().expect("read");
+                let junctions = if args.shared_junctions { Junctions::Shared } else { Junctions::Fixed };
+                polyline_laplacian(&d.cloud.positions, &d.polylines, weights, junctions)?
+            }
+            Kind::Cloud => {
+                let d = dataset.as_ref().expect("read");
+                let stencil = match args.stencil {
+                    StencilArg::Knn => CloudStencil::Knn { k: args.k.unwrap_or(10) },
+                    StencilArg::Delaunay => CloudStencil::Delaunay { k: args.k.unwrap_or(16) },
+                };
+                cloud_laplacian(&d.cloud.positions, stencil, weights)?
+            }
+        })
+    });
+    bar.finish();
+    let mut graph = graph.map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+    let full: Vec<Vec<f64>> = match (&dataset, &signal) {
+        (_, Some(v)) => vec![v.clone()],
+        (Some(d), _) => {
+            let mut c = columns(&d.cloud.positions);
+            if planar {
+                c.truncate(2);
+            }
+            c
+        }
+        _ => unreachable!("one of the two was read"),
+    };
+    let data = graph.restrict(&full);
+    let mut corners = None;
+    if args.laplacian == LaplacianArg::Feature {
+        let p = FeatureParams { theta_sigma_degrees: args.theta_sigma, theta_max_degrees: args.theta_max };
+        let lf = timings
+            .time("feature", || feature_laplacian(&graph.laplacian, &data, graph.shape_dim, &p))
+            .map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+        corners = Some(lf.corners);
+        graph.laplacian = lf.matrix;
+    }
+    let solver = match args.solver {
+        SolverArg::Auto => SmoothSolver::Auto,
+        SolverArg::Cholesky => SmoothSolver::Cholesky,
+        SolverArg::Cg => SmoothSolver::ConjugateGradient,
+    };
+    let params = SmoothParams {
+        budget,
+        shape_dim: graph.shape_dim,
+        options: TikhonovOptions {
+            weights: graph.weights.clone(),
+            fixed: FixedPoints { indices: graph.fixed.clone(), values: None },
+            solver,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    bar.start("smoothing", 0);
+    let result = timings.time("smooth", || smooth(&graph.laplacian, &data, &params));
+    bar.finish();
+    let result = result.map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+    let x = graph.expand(result.x.clone());
+    // Write.
+    match (dataset, &signal) {
+        (_, Some(_)) => {
+            timings.time("write", || pointweave::io::signal::write_signal(&args.output.output, &x[0]))?;
+        }
+        (Some(mut d), _) => {
+            let mut columns = x;
+            if planar {
+                columns.push(d.cloud.positions.iter().map(|p| p.z).collect());
+            }
+            d.cloud.positions = points_of(&columns);
+            if d.cloud.normals.is_some() {
+                let normals = timings.time("normals", || -> anyhow::Result<Vec<Vector3>> {
+                    if kind == Kind::Mesh {
+                        Ok(mesh_normals(&TriMesh {
+                            vertices: d.cloud.positions.clone(),
+                            triangles: d.triangles.clone(),
+                        }))
+                    } else {
+                        cloud_normals(&d.cloud.positions, d.cloud.normals.as_deref().unwrap_or(&[]))
+                    }
+                })?;
+                d.cloud.normals = Some(normals);
+            }
+            timings.time("write", || pointweave::io::write(&args.output.output, &d, &args.output.options()))?;
+        }
+        _ => unreachable!("one of the two was read"),
+    }
+    let n = full[0].len();
+    let lambda = lambda_json(result.lambda);
+    let sigma = match (budget, &result.noise) {
+        (Budget::Sigma(s), _) => json!({"value": s, "estimated": false}),
+        (_, Some(e)) => json!({"value": e.sigma, "estimated": true, "samples": e.samples}),
+        _ => json!(null),
+    };
+    let report = json!({
+        "command": "smooth",
+        "input": name,
+        "output": args.output.output.display().to_string(),
+        "kind": kind.name(),
+        "points": n,
+        "graph_vertices": data[0].len(),
+        "dimensions": data.len(),
+        "shape_dimension": graph.shape_dim,
+        "fixed": graph.fixed.len(),
+        "border_points": graph.unsmoothed,
+        "laplacian": match args.laplacian { LaplacianArg::Isotropic => "isotropic", LaplacianArg::Feature => "feature" },
+        "weights": weights.name(),
+        "stencil": if kind == Kind::Cloud { json!(match args.stencil { StencilArg::Knn => "knn", StencilArg::Delaunay => "delaunay" }) } else { json!(null) },
+        "corners_unsmoothed": corners,
+        "budget": budget,
+        "sigma": sigma,
+        "lambda": lambda,
+        "sse": result.sse,
+        "normal_sse": result.normal_sse,
+        "deviation": result.deviation,
+        "target_sse": result.target_sse,
+        "target_met": result.met,
+        "max_deviation": result.max_deviation,
+        "rms_deviation": (result.sse / n.max(1) as f64).sqrt(),
+        "roughness_before": result.roughness_before,
+        "roughness_after": result.roughness_after,
+        "solves": result.solves,
+        "solver": result.method,
+        "gram_nonzeros": result.gram_nonzeros,
+        "factor_nonzeros": result.factor_nonzeros,
+        "max_norm": result.max_norm,
+        "stages": result.seconds,
+        "timings": timings.to_json(),
+    });
+    let mut summary = vec![format!(
+        "wrote {} ({} {}, λ = {}, SSE {:.4e}{}, max deviation {:.4e}; roughness {:.3e} -> {:.3e})",
+        args.output.output.display(),
+        n,
+        if kind == Kind::Signal { "samples" } else { "points" },
+        lambda_text(result.lambda),
+        result.sse,
+        match (result.target_sse, result.normal_sse) {
+            (Some(t), Some(normal)) => format!(", normal part {normal:.4e} of target {t:.4e}"),
+            (Some(t), None) => format!(" of target {t:.4e}"),
+            _ => String::new(),
+        },
+        result.max_deviation,
+        result.roughness_before,
+        result.roughness_after
+    )];
+    if let Some(e) = &result.noise {
+        summary.push(format!("estimated noise σ = {:.4e} (from {} normal residuals)", e.sigma, e.samples));
+    }
+    if !result.met {
+        summary.push("warning: the SSE target was not reached within λ ∈ [1e-14, 1e14]".into());
+    }
+    emit(args.common.json, args.common.quiet, &report, &summary)
+}
