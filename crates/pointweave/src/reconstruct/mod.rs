@@ -7,6 +7,9 @@
 //! * [`holes`](mod@holes): clouds with holes (thesis chapter 7): every hole filled with virtual points at its
 //!   rim's spacing for the parameterization, then the hole loops as constraints and the virtual
 //!   points removed, so that holes stay open and undistorted.
+//! * [`snap`](mod@snap): closed clouds of any genus by volumetric snapping (thesis chapter 8): the
+//!   outer surface of the voxelized Delaunay cover, its grid vertices snapped to their nearest
+//!   points by link-condition edge collapses, so the result is a closed 2-manifold.
 //! * [`flips`]: normal-guided edge flips that repair diagonals folded by a distorted map.
 //! * [`planar`]: the 2D (constrained) Delaunay triangulation of parameter points as index
 //!   triangles.
@@ -16,6 +19,7 @@ pub mod flips;
 pub mod holes;
 pub mod meshless;
 pub mod planar;
+pub mod snap;
 pub mod weatherill_hassan;
 
 pub use holes::{holes, HoleLayout, HoleReport, HolesParams, HolesResult};
@@ -23,5 +27,6 @@ pub use meshless::{
     meshless, meshless_system, MeshlessBorder, MeshlessError, MeshlessParams, MeshlessResult, MeshlessSystem,
     MeshlessWeights, Triangulation,
 };
+pub use snap::{snap, SnapError, SnapParams, SnapResult, VoxelSize};
 pub use planar::{constrained_2d, delaunay_2d, ConstrainedTriangulation, PlanarError, PlanarTriangulation};
 pub use weatherill_hassan::{fill_polygon, FillError, FillParams, PolygonFill};

@@ -1,0 +1,791 @@
+//! Volumetric snapping (thesis chapter 8, Algorithm 6): a closed, manifold, interpolating
+//! triangulation of a closed point cloud of any genus.
+//!
+//! 1. **Delaunay cover**: the union of the local Delaunay fans of the points
+//!    ([`crate::local_delaunay::delaunay_cover`]), a barrier between inside and outside.
+//! 2. **Voxelization** ([`voxelize`](self)): every voxel a cover triangle touches is black (exact
+//!    triangle/box test, no sampling gaps), then the black set is made *well-composed*
+//!    (`well_composed`: only white voxels turn black) so that its boundary is a 2-manifold.
+//! 3. **Outer-surface tracing** (`trace`): from the face on the −x side of the lexicographically
+//!    first black voxel, a face walk over the outer boundary only (memory ∝ surface, not volume);
+//!    one seed per black component, components enclosed by an earlier surface skipped (ray parity).
+//! 4. **Snapping as collapses** (`collapse`): every grid vertex's nearest input point, each quad
+//!    split along the diagonal with the closer snapped ends, then grid edges whose ends share a
+//!    nearest point collapsed under the link condition. The mesh stays a closed 2-manifold of the
+//!    traced surface's genus throughout, so the thesis's clean-up (degenerate, duplicate and
+//!    opposite triangles, non-manifold edges and vertices) has nothing left to repair.
+//! 5. **Optimization**: normal-guided edge flips ([`super::flips`]), then, while triangles are still
+//!    folded (normal against the outward normals of their corners), the smooth-snap iteration:
+//!    grid vertices within two rings of a fold are smoothed (umbrella step μ) and everything is
+//!    snapped again; the iterate with the fewest folds is kept.
+//!
+//! **Choices** (ALGORITHMS.md leaves them open):
+//! * Voxel size: `0.5 ×` the mean nearest-neighbour spacing by default ([`VoxelSize`]), the
+//!   thesis's Delaunay-like setting; about four grid vertices per point, so nearly every point
+//!   is some grid vertex's nearest point. Coarser grids (1–3 spacings) give decimated meshes with
+//!   fewer points; thin parts then merge and tunnels narrower than about two voxels close (the
+//!   genus drops), which the report shows. Finer grids can leak through gaps of the cover.
+//! * Holes: a cloud with holes lets the outside in; the outer surface then wraps both sides of the
+//!   sheet and the same points are reached from opposite sides. When more than
+//!   [`SnapParams::leak_share`] of the used points are reached from both sides, the method refuses
+//!   with [`SnapError::Holes`] and names `--method holes` instead of returning a double wall.
+//! * Unused points stay in the output as unreferenced vertices: vertices are the input points in
+//!   input order, with their attributes.
+
+mod collapse;
+mod grid;
+mod trace;
+mod voxelize;
+mod well_composed;
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+use rustc_hash::{FxHashMap, FxHashSet};
+
+use self::collapse::{collapse_to_points, CollapseCounts, CollapseMesh};
+use self::grid::{dir_vector, face_corners, pack, unpack, xyz_order, Grid, CELLS, MARGIN};
+use crate::graph::UnionFind;
+use crate::local_delaunay::{delaunay_cover, LocalDelaunayError};
+use crate::mesh::{topology_report, MeshError, TopologyReport};
+use crate::neighbourhood::{average_spacing, NeighbourhoodError};
+use crate::normals::NormalsError;
+use crate::progress::Progress;
+use crate::spatial::{Neighbour, SpatialIndex};
+use crate::surface::SurfaceSample;
+use crate::types::{Aabb, Point3, TriMesh, Vector3};
+
+use super::flips::flip_to_normals;
+use super::meshless::flipped_against;
+
+/// The voxel edge length.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum VoxelSize {
+    /// A multiple of the mean nearest-neighbour spacing (scale-free; the default 0.5).
+    Spacings(f64),
+    /// An absolute length in the units of the points.
+    Absolute(f64),
+}
+
+/// Parameters of [`snap`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct SnapParams {
+    /// Neighbours per point for the normals and the local Delaunay fans of the cover (16).
+    pub k: usize,
+    /// Voxel size (`Spacings(0.5)`).
+    pub voxel: VoxelSize,
+    /// Smooth-snap iterations at most (10).
+    pub smooth_snap_iterations: usize,
+    /// Umbrella step of the smooth-snap iteration (0.5).
+    pub smooth_step: f64,
+    /// Normal-guided edge flips before the smooth-snap iteration (on).
+    pub edge_flips: bool,
+    /// Share of used points reached from both sides above which the cloud is said to have holes
+    /// (0.1).
+    pub leak_share: f64,
+    /// Cap on the voxel tests of the voxelization (bounding-box cells summed over the cover
+    /// triangles), against a voxel size far below the spacing (4·10⁹).
+    pub max_voxel_tests: u64,
+}
+
+impl Default for SnapParams {
+    fn default() -> Self {
+        SnapParams {
+            k: 24,
+            voxel: VoxelSize::Spacings(1.0),
+            smooth_snap_iterations: 10,
+            smooth_step: 0.5,
+            edge_flips: true,
+            leak_share: 0.1,
+            max_voxel_tests: 4_000_000_000,
+        }
+    }
+}
+
+/// Why [`snap`] failed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SnapError {
+    /// A parameter is out of range.
+    #[error("invalid parameter: {0}")]
+    InvalidParameter(String),
+    /// Normals or neighbourhoods could not be computed (too few points, all identical, ...).
+    #[error("normals: {0}")]
+    Sample(#[from] NormalsError),
+    /// The spacing could not be measured.
+    #[error("spacing: {0}")]
+    Spacing(#[from] NeighbourhoodError),
+    /// The local Delaunay fans could not be built.
+    #[error("Delaunay cover: {0}")]
+    Cover(#[from] LocalDelaunayError),
+    /// The points span more voxels per axis than the grid holds.
+    #[error(
+        "the points span {cells} voxels of size {voxel_size:e} along {axis}, more than the grid's {max}: use a \
+         larger --voxel-size or --resolution"
+    )]
+    GridTooLarge {
+        /// The axis (`x`, `y` or `z`).
+        axis: char,
+        /// Voxels needed.
+        cells: u64,
+        /// Voxels available.
+        max: u64,
+        /// The voxel size.
+        voxel_size: f64,
+    },
+    /// The voxel size is so small against the cover that voxelizing it would not end in time.
+    #[error(
+        "voxel size {voxel_size:e} is {ratio:.3} × the point spacing: the voxelization would test {tests} voxels \
+         (cap {cap}); use a larger --voxel-size or --resolution"
+    )]
+    TooFine {
+        /// The voxel size.
+        voxel_size: f64,
+        /// Voxel size / spacing.
+        ratio: f64,
+        /// Voxel tests needed.
+        tests: u64,
+        /// The cap ([`SnapParams::max_voxel_tests`]).
+        cap: u64,
+    },
+    /// The cloud is not closed: the outside leaked through a hole in the cover.
+    #[error(
+        "the cloud has holes: {double_sided} of the {used} points reached are reached from both sides (the outside \
+         leaked in through a gap in the surface, e.g. around point {example}); volumetric snapping needs a closed \
+         cloud — use --method holes for a cloud with boundaries, or, if the cloud is closed but unevenly sampled, a \
+         larger --resolution (e.g. 1.5) so that the voxels close the gaps"
+    )]
+    Holes {
+        /// Points reached from both sides.
+        double_sided: usize,
+        /// Points reached at all.
+        used: usize,
+        /// One such point.
+        example: usize,
+    },
+    /// The cover gave no surface with enough points (fewer than 4 distinct points).
+    #[error("no closed surface of at least 4 points was found (the cover has {cover_triangles} triangles)")]
+    NoSurface {
+        /// Triangles in the cover.
+        cover_triangles: usize,
+    },
+    /// The output mesh failed its own check (a bug).
+    #[error("output mesh: {0}")]
+    Mesh(#[from] MeshError),
+    /// The caller cancelled.
+    #[error("cancelled")]
+    Cancelled,
+}
+
+/// The result of [`snap`].
+#[derive(Clone, Debug)]
+pub struct SnapResult {
+    /// The mesh: every input point as a vertex (input order), the triangles on the used ones.
+    pub mesh: TriMesh,
+    /// Mean nearest-neighbour spacing of the points.
+    pub spacing: f64,
+    /// The voxel size used.
+    pub voxel_size: f64,
+    /// Triangles of the Delaunay cover.
+    pub cover_triangles: usize,
+    /// Black voxels (cover voxels plus the well-composed repair).
+    pub black_voxels: usize,
+    /// Voxels turned black by the well-composed repair.
+    pub repair_voxels: usize,
+    /// Faces of the traced outer surfaces.
+    pub traced_faces: usize,
+    /// Bytes held by the tracer: the black set and the visited-face map.
+    pub tracer_bytes: usize,
+    /// Traced outer surfaces kept (one per separate closed piece).
+    pub surfaces: usize,
+    /// Black components skipped because they lie inside an earlier surface.
+    pub nested_skipped: usize,
+    /// Surfaces dropped because they reached fewer than 4 distinct points.
+    pub pieces_dropped: usize,
+    /// Grid vertices of the traced surfaces.
+    pub grid_vertices: usize,
+    /// Input points that are vertices of the mesh.
+    pub points_used: usize,
+    /// Points reached from both sides (see [`SnapError::Holes`]).
+    pub double_sided_points: usize,
+    /// Vertices that shared a point after the collapses and were collapsed into a neighbour.
+    pub duplicates_collapsed: usize,
+    /// Vertices that shared a point and were moved to an unused point.
+    pub duplicates_moved: usize,
+    /// Vertices of folded triangles removed (collapsed into a neighbour) after the flips.
+    pub fold_vertices_removed: usize,
+    /// Edge flips made.
+    pub edge_flips: usize,
+    /// Folded triangles before any optimization.
+    pub folds_initial: usize,
+    /// Folded triangles left (normal against the outward normals of the corners).
+    pub folds: usize,
+    /// Smooth-snap iterations run.
+    pub smooth_snap_iterations: usize,
+    /// Topology of the output (the `pointweave check` report).
+    pub topology: TopologyReport,
+    /// Wall time per stage, seconds.
+    pub stage_seconds: Vec<(&'static str, f64)>,
+}
+
+/// Triangulates the closed cloud `points` by volumetric snapping (module docs). `normals`, if
+/// given and all finite and non-zero, are used for the local Delaunay fans instead of estimated
+/// ones.
+///
+/// # Errors
+/// [`SnapError`]: bad parameters or input, a grid too large or too fine for the points, or a
+/// cloud with holes.
+pub fn snap(
+    points: &[Point3],
+    normals: Option<&[Vector3]>,
+    params: &SnapParams,
+    progress: &dyn Progress,
+) -> Result<SnapResult, SnapError> {
+    check_params(params)?;
+    let mut stages: Vec<(&'static str, f64)> = Vec::new();
+    let mut clock = Instant::now();
+    let mut lap = |name: &'static str, stages: &mut Vec<(&'static str, f64)>| {
+        stages.push((name, clock.elapsed().as_secs_f64()));
+        clock = Instant::now();
+    };
+    let sample = SurfaceSample::build(points, normals, params.k, progress)?;
+    let spacing = average_spacing(&sample.tree)?;
+    lap("normals", &mut stages);
+    progress.start("Delaunay cover", 0);
+    let cover = delaunay_cover(sample.delaunay()?);
+    progress.finish();
+    let cover_triangles = cover.len();
+    let triangles: Vec<[Point3; 3]> = cover.iter().map(|(t, _)| t.map(|i| points[i as usize])).collect();
+    drop(cover);
+    lap("cover", &mut stages);
+    if progress.is_cancelled() {
+        return Err(SnapError::Cancelled);
+    }
+
+    // The grid.
+    let h = match params.voxel {
+        VoxelSize::Spacings(r) => r * spacing,
+        VoxelSize::Absolute(h) => h,
+    };
+    if !(h.is_finite() && h > 0.0) {
+        return Err(SnapError::InvalidParameter(format!(
+            "voxel size {h:e} (spacing {spacing:e}) must be positive and finite"
+        )));
+    }
+    let bbox = Aabb::from_points(points).ok_or(SnapError::NoSurface { cover_triangles })?;
+    let grid = Grid { origin: bbox.min - Point3::splat(MARGIN as f64 * h), h };
+    let size = bbox.size();
+    for (axis, name) in [(0, 'x'), (1, 'y'), (2, 'z')] {
+        let cells = (size[axis] / h).ceil() as u64 + 2 * MARGIN + 2;
+        if !(size[axis] / h).is_finite() || cells >= CELLS {
+            return Err(SnapError::GridTooLarge { axis: name, cells, max: CELLS, voxel_size: h });
+        }
+    }
+    let tests = voxelize::bbox_volume(&grid, &triangles);
+    if tests > params.max_voxel_tests {
+        return Err(SnapError::TooFine { voxel_size: h, ratio: h / spacing, tests, cap: params.max_voxel_tests });
+    }
+    progress.start("voxelization", 0);
+    let mut sorted = voxelize::voxelize(&grid, &triangles);
+    drop(triangles);
+    let mut black: FxHashSet<u64> = FxHashSet::with_capacity_and_hasher(sorted.len(), Default::default());
+    black.extend(sorted.iter().copied());
+    let cap = sorted.len().max(1000);
+    let repair_voxels = match well_composed::make_well_composed(&mut black, &mut sorted, cap) {
+        Ok(n) => n,
+        Err(n) => {
+            return Err(SnapError::InvalidParameter(format!(
+                "the voxel grid needed more than {n} repair voxels to become well-composed: the voxel size {h:e} is \
+                 far too fine for this cloud; use a larger --voxel-size or --resolution"
+            )))
+        }
+    };
+    progress.finish();
+    lap("voxelization", &mut stages);
+    if progress.is_cancelled() {
+        return Err(SnapError::Cancelled);
+    }
+
+    // Outer surfaces, one per black component not enclosed by an earlier one.
+    progress.start("surface tracing", 0);
+    let traced = trace_components(&black, &sorted);
+    progress.finish();
+    let tracer_bytes = black.capacity() * 9 + traced.visited.capacity() * 10 + sorted.capacity() * 8;
+    let black_voxels = black.len();
+    drop(black);
+    drop(sorted);
+    lap("tracing", &mut stages);
+    if progress.is_cancelled() {
+        return Err(SnapError::Cancelled);
+    }
+
+    // The grid mesh: corners as vertices.
+    let mut corners: Vec<u64> = traced.faces.par_iter().flat_map_iter(|&(c, d)| face_corners(c, d)).collect();
+    corners.par_sort_unstable();
+    corners.dedup();
+    let vertex_of = |key: u64| corners.binary_search(&key).map(|i| i as u32).unwrap_or(u32::MAX);
+    let quads: Vec<[u32; 4]> = traced.faces.par_iter().map(|&(c, d)| face_corners(c, d).map(vertex_of)).collect();
+    let quad_dir: Vec<u8> = traced.faces.iter().map(|&(_, d)| d).collect();
+    let quad_surface: Vec<u32> = traced.surface_of_face.clone();
+    let traced_faces = quads.len();
+    let grid_positions: Vec<Point3> = corners.par_iter().map(|&k| grid.corner_position(k)).collect();
+    let vertex_surface: Vec<u32> = {
+        let mut s = vec![0u32; corners.len()];
+        for (q, &surf) in quads.iter().zip(&quad_surface) {
+            for &v in q {
+                s[v as usize] = surf;
+            }
+        }
+        s
+    };
+    drop(corners);
+    lap("grid mesh", &mut stages);
+
+    let grid_mesh = GridMesh { quads, quad_dir, vertex_surface, surfaces: traced.surfaces };
+    let context = Context { points, sample: &sample, grid_mesh: &grid_mesh, point_count: points.len() };
+    progress.start("snapping", 0);
+    let mut positions = grid_positions;
+    let mut best = context.snap_once(&positions, params.edge_flips)?;
+    lap("snapping", &mut stages);
+    if best.double_sided as f64 > params.leak_share * best.used_before_collapse as f64 {
+        progress.finish();
+        return Err(SnapError::Holes {
+            double_sided: best.double_sided,
+            used: best.used_before_collapse,
+            example: best.double_sided_example,
+        });
+    }
+    let folds_initial = best.folds_initial;
+    let mut iterations = 0;
+    while best.folds > 0 && iterations < params.smooth_snap_iterations {
+        if progress.is_cancelled() {
+            return Err(SnapError::Cancelled);
+        }
+        iterations += 1;
+        context.smooth_near_folds(&mut positions, &best, params.smooth_step);
+        let next = context.snap_once(&positions, params.edge_flips)?;
+        if next.folds < best.folds {
+            best = next;
+        }
+    }
+    progress.finish();
+    lap("smooth-snap", &mut stages);
+
+    let mesh = TriMesh { vertices: points.to_vec(), triangles: best.triangles };
+    let topology = topology_report(&mesh)?;
+    lap("check", &mut stages);
+    Ok(SnapResult {
+        spacing,
+        voxel_size: h,
+        cover_triangles,
+        black_voxels,
+        repair_voxels,
+        traced_faces,
+        tracer_bytes,
+        surfaces: best.surfaces_kept,
+        nested_skipped: traced.nested_skipped,
+        pieces_dropped: best.pieces_dropped,
+        grid_vertices: positions.len(),
+        points_used: topology.referenced_vertices,
+        double_sided_points: best.double_sided,
+        duplicates_collapsed: best.counts.duplicates_collapsed,
+        duplicates_moved: best.counts.duplicates_moved,
+        fold_vertices_removed: best.vertices_removed,
+        edge_flips: best.edge_flips,
+        folds_initial,
+        folds: best.folds,
+        smooth_snap_iterations: iterations,
+        topology,
+        mesh,
+        stage_seconds: stages,
+    })
+}
+
+fn check_params(p: &SnapParams) -> Result<(), SnapError> {
+    let bad = |what: String| Err(SnapError::InvalidParameter(what));
+    match p.voxel {
+        VoxelSize::Spacings(r) if !(r.is_finite() && r > 0.0) => {
+            return bad(format!("resolution {r} (voxel size in spacings) must be positive and finite"))
+        }
+        VoxelSize::Absolute(h) if !(h.is_finite() && h > 0.0) => {
+            return bad(format!("voxel size {h} must be positive and finite"))
+        }
+        _ => {}
+    }
+    if p.k < 3 {
+        return bad(format!("k = {} must be at least 3", p.k));
+    }
+    if !(p.smooth_step.is_finite() && p.smooth_step > 0.0 && p.smooth_step <= 1.0) {
+        return bad(format!("smooth step {} must be in (0, 1]", p.smooth_step));
+    }
+    if !(p.leak_share.is_finite() && (0.0..=1.0).contains(&p.leak_share)) {
+        return bad(format!("leak share {} must be in [0, 1]", p.leak_share));
+    }
+    Ok(())
+}
+
+/// The traced outer surfaces.
+struct Traced {
+    /// All faces, surface after surface.
+    faces: Vec<(u64, u8)>,
+    /// The surface of every face.
+    surface_of_face: Vec<u32>,
+    /// Number of surfaces.
+    surfaces: usize,
+    /// Components skipped as enclosed.
+    nested_skipped: usize,
+    /// Visited faces (for the memory figure).
+    visited: FxHashMap<u64, u8>,
+}
+
+/// One seed per black component, in the order of the components' lexicographically first voxels;
+/// a component whose seed ray (towards −x) crosses earlier surfaces an odd number of times lies
+/// inside one of them and is skipped.
+fn trace_components(black: &FxHashSet<u64>, sorted: &[u64]) -> Traced {
+    let index_of = |key: u64| sorted.binary_search(&key).ok();
+    let links: Vec<(u32, u32)> = sorted
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(i, &key)| {
+            [0u8, 2, 4].into_iter().filter_map(move |d| index_of(grid::step(key, d)).map(|j| (i as u32, j as u32)))
+        })
+        .collect();
+    let mut uf = UnionFind::new(sorted.len());
+    for (a, b) in links {
+        uf.union(a, b);
+    }
+    let labels = uf.labels();
+    let mut first: Vec<Option<u64>> = vec![None; uf.set_count()];
+    for (&key, &l) in sorted.iter().zip(&labels) {
+        let slot = &mut first[l as usize];
+        if slot.is_none_or(|f| xyz_order(key) < xyz_order(f)) {
+            *slot = Some(key);
+        }
+    }
+    let mut seeds: Vec<u64> = first.into_iter().flatten().collect();
+    seeds.sort_unstable_by_key(|&k| xyz_order(k));
+    let mut visited: FxHashMap<u64, u8> = FxHashMap::default();
+    let (mut faces, mut surface_of_face) = (Vec::new(), Vec::new());
+    let (mut surfaces, mut nested_skipped) = (0u32, 0usize);
+    for seed in seeds {
+        let [i, j, k] = unpack(seed);
+        // Parity of the x-faces of earlier surfaces on the ray from the seed towards −x.
+        if surfaces > 0 {
+            let crossings: u32 = (0..i)
+                .filter_map(|x| visited.get(&pack(x, j, k)))
+                .map(|bits| (bits & 0b11).count_ones())
+                .sum();
+            if crossings % 2 == 1 {
+                nested_skipped += 1;
+                continue;
+            }
+        }
+        let found = trace::trace(black, (seed, 1), &mut visited);
+        surface_of_face.extend(std::iter::repeat_n(surfaces, found.len()));
+        faces.extend(found);
+        surfaces += 1;
+    }
+    Traced { faces, surface_of_face, surfaces: surfaces as usize, nested_skipped, visited }
+}
+
+/// Removes the folds that flips left by collapsing a vertex of each folded triangle into the
+/// neighbour that leaves no new fold (link condition kept, so the mesh stays a closed manifold of
+/// the same genus); a few passes. Returns the vertices removed.
+fn remove_fold_vertices(triangles: &mut Vec<[u32; 3]>, point_count: usize, folded: &dyn Fn([u32; 3]) -> bool) -> usize {
+    if !triangles.iter().any(|&t| folded(t)) {
+        return 0;
+    }
+    let mut mesh = CollapseMesh::new(point_count, std::mem::take(triangles));
+    let mut scratch = collapse::Scratch::default();
+    let mut nb = Vec::new();
+    let mut removed = 0;
+    for _ in 0..4 {
+        let bad: Vec<[u32; 3]> = mesh.live_triangles().map(|(_, t)| t).filter(|&t| folded(t)).collect();
+        if bad.is_empty() {
+            break;
+        }
+        let mut changed = false;
+        for t in bad {
+            if !t.iter().all(|&v| mesh.is_alive(v)) || !folded(t) {
+                continue;
+            }
+            'vertex: for &u in &t {
+                mesh.neighbours(u, &mut nb);
+                for w in nb.clone() {
+                    if mesh.try_collapse_if(u, w, &mut scratch, |r| !folded(r)) {
+                        removed += 1;
+                        changed = true;
+                        break 'vertex;
+                    }
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    *triangles = mesh.live_triangles().map(|(_, t)| t).collect();
+    removed
+}
+
+/// The traced grid surface as quads.
+struct GridMesh {
+    /// Corner indices, counter-clockwise seen from outside.
+    quads: Vec<[u32; 4]>,
+    /// The outward direction of each quad.
+    quad_dir: Vec<u8>,
+    /// The surface of every grid vertex.
+    vertex_surface: Vec<u32>,
+    /// Number of surfaces.
+    surfaces: usize,
+}
+
+/// What stays fixed across the smooth-snap iterations.
+struct Context<'a> {
+    points: &'a [Point3],
+    sample: &'a SurfaceSample,
+    grid_mesh: &'a GridMesh,
+    point_count: usize,
+}
+
+/// One snapping of the grid mesh.
+struct Snapped {
+    /// Output triangles (input indices).
+    triangles: Vec<[u32; 3]>,
+    /// Input point of every grid vertex (after the collapses: of the vertex it ended in), or
+    /// `u32::MAX` for a dropped surface.
+    point_of_grid: Vec<u32>,
+    counts: CollapseCounts,
+    edge_flips: usize,
+    /// Vertices of folded triangles collapsed into a neighbour.
+    vertices_removed: usize,
+    folds_initial: usize,
+    folds: usize,
+    /// Input points of the folded triangles.
+    fold_points: Vec<u32>,
+    double_sided: usize,
+    double_sided_example: usize,
+    used_before_collapse: usize,
+    surfaces_kept: usize,
+    pieces_dropped: usize,
+}
+
+impl Context<'_> {
+    fn nearest(&self, q: Point3) -> u32 {
+        let mut out: Vec<Neighbour> = Vec::with_capacity(1);
+        self.sample.tree.knn(q, 1, f64::INFINITY, None, &mut out);
+        out.first().map_or(0, |n| n.index)
+    }
+
+    /// Snaps the grid mesh at `positions` (module docs, steps 4–5 without the iteration).
+    fn snap_once(&self, positions: &[Point3], flips: bool) -> Result<Snapped, SnapError> {
+        let gm = self.grid_mesh;
+        let mut point_of: Vec<u32> = positions.par_iter().map(|&g| self.nearest(g)).collect();
+        // Surfaces reaching fewer than 4 distinct points are dropped.
+        let mut distinct: Vec<(u32, u32)> =
+            point_of.iter().zip(&gm.vertex_surface).map(|(&p, &s)| (s, p)).collect::<Vec<_>>();
+        distinct.par_sort_unstable();
+        distinct.dedup();
+        let mut per_surface = vec![0usize; gm.surfaces];
+        for &(s, _) in &distinct {
+            per_surface[s as usize] += 1;
+        }
+        let kept: Vec<bool> = per_surface.iter().map(|&c| c >= 4).collect();
+        let surfaces_kept = kept.iter().filter(|&&k| k).count();
+        if surfaces_kept == 0 {
+            return Err(SnapError::NoSurface { cover_triangles: 0 });
+        }
+        // Points reached from both sides: the outward grid normals of their grid vertices cancel.
+        let mut normal_sum = vec![Vector3::ZERO; positions.len()];
+        for (q, &d) in gm.quads.iter().zip(&gm.quad_dir) {
+            for &v in q {
+                normal_sum[v as usize] += dir_vector(d);
+            }
+        }
+        let mut per_point: FxHashMap<u32, (Vector3, f64)> = FxHashMap::default();
+        for (v, &p) in point_of.iter().enumerate() {
+            if kept[gm.vertex_surface[v] as usize] {
+                let n = normal_sum[v].normalize_or_zero();
+                let e = per_point.entry(p).or_insert((Vector3::ZERO, 0.0));
+                e.0 += n;
+                e.1 += 1.0;
+            }
+        }
+        let mut two_sided: Vec<u32> =
+            per_point.iter().filter(|(_, (s, c))| *c >= 2.0 && s.length() < 0.3 * c).map(|(&p, _)| p).collect();
+        two_sided.sort_unstable();
+        let used_before_collapse = per_point.len();
+        drop(per_point);
+
+        // Triangles: each quad along the diagonal with the closer snapped ends.
+        let pts = self.points;
+        let mut triangles = Vec::with_capacity(2 * gm.quads.len());
+        let mut tri_dir = Vec::with_capacity(2 * gm.quads.len());
+        for (q, &d) in gm.quads.iter().zip(&gm.quad_dir) {
+            if !kept[gm.vertex_surface[q[0] as usize] as usize] {
+                continue;
+            }
+            let p = q.map(|v| pts[point_of[v as usize] as usize]);
+            let first = (p[0] - p[2]).length_squared() <= (p[1] - p[3]).length_squared();
+            if first {
+                triangles.push([q[0], q[1], q[2]]);
+                triangles.push([q[0], q[2], q[3]]);
+            } else {
+                triangles.push([q[0], q[1], q[3]]);
+                triangles.push([q[1], q[2], q[3]]);
+            }
+            tri_dir.extend([d, d]);
+        }
+        let mut mesh = CollapseMesh::new(positions.len(), triangles);
+        let counts = collapse_to_points(
+            &mut mesh,
+            &mut point_of,
+            self.point_count,
+            |a, b| (pts[a as usize] - pts[b as usize]).length_squared(),
+            |v| {
+                let mut out = Vec::new();
+                self.sample.tree.knn(positions[v as usize], 16, f64::INFINITY, None, &mut out);
+                out.into_iter().map(|n| n.index).collect()
+            },
+        );
+        // Output triangles, and the outward normal of every used point from its grid triangles.
+        let mut out = Vec::new();
+        let mut outward: FxHashMap<u32, Vector3> = FxHashMap::default();
+        for (f, t) in mesh.live_triangles() {
+            let tri = t.map(|v| point_of[v as usize]);
+            for &p in &tri {
+                *outward.entry(p).or_insert(Vector3::ZERO) += dir_vector(tri_dir[f]);
+            }
+            out.push(tri);
+        }
+        let mut normals = vec![Vector3::ZERO; self.point_count];
+        for (&p, &o) in &outward {
+            let n = self.sample.normals[p as usize];
+            normals[p as usize] = if n.dot(o) < 0.0 { -n } else { n };
+        }
+        let mut tmp = TriMesh { vertices: pts.to_vec(), triangles: out };
+        let folds_initial = flipped_against(&tmp, &normals);
+        let edge_flips = if flips && folds_initial > 0 { flip_to_normals(&mut tmp, &normals) } else { 0 };
+        let folded = |t: [u32; 3]| {
+            let [a, b, c] = t.map(|i| pts[i as usize]);
+            let m: Vector3 = t.iter().map(|&i| normals[i as usize]).sum();
+            (b - a).cross(c - a).dot(m) <= 0.0
+        };
+        let vertices_removed = remove_fold_vertices(&mut tmp.triangles, self.point_count, &folded);
+        let fold_points: Vec<u32> =
+            tmp.triangles.iter().filter(|&&t| folded(t)).flat_map(|t| t.iter().copied()).collect();
+        let folds = fold_points.len() / 3;
+        let point_of_grid: Vec<u32> = (0..positions.len() as u32)
+            .map(|v| {
+                if kept[gm.vertex_surface[v as usize] as usize] {
+                    point_of[mesh.resolve(v) as usize]
+                } else {
+                    u32::MAX
+                }
+            })
+            .collect();
+        Ok(Snapped {
+            vertices_removed,
+            triangles: tmp.triangles,
+            point_of_grid,
+            counts,
+            edge_flips,
+            folds_initial,
+            folds,
+            fold_points,
+            double_sided: two_sided.len(),
+            double_sided_example: two_sided.first().map_or(0, |&p| p as usize),
+            used_before_collapse,
+            surfaces_kept,
+            pieces_dropped: gm.surfaces - surfaces_kept,
+        })
+    }
+
+    /// The umbrella step on the grid vertices within two rings of a fold.
+    fn smooth_near_folds(&self, positions: &mut [Point3], snapped: &Snapped, mu: f64) {
+        let gm = self.grid_mesh;
+        let fold_points: FxHashSet<u32> = snapped.fold_points.iter().copied().collect();
+        let mut marked: Vec<bool> =
+            snapped.point_of_grid.iter().map(|p| *p != u32::MAX && fold_points.contains(p)).collect();
+        for _ in 0..2 {
+            let mut next = marked.clone();
+            for q in &gm.quads {
+                if q.iter().any(|&v| marked[v as usize]) {
+                    for &v in q {
+                        next[v as usize] = true;
+                    }
+                }
+            }
+            marked = next;
+        }
+        for _ in 0..2 {
+            let mut sum = vec![(Vector3::ZERO, 0u32); positions.len()];
+            for q in &gm.quads {
+                for e in 0..4 {
+                    let (a, b) = (q[e] as usize, q[(e + 1) % 4] as usize);
+                    if marked[a] {
+                        sum[a].0 += positions[b];
+                        sum[a].1 += 1;
+                    }
+                    if marked[b] {
+                        sum[b].0 += positions[a];
+                        sum[b].1 += 1;
+                    }
+                }
+            }
+            for (v, (s, c)) in sum.into_iter().enumerate() {
+                if marked[v] && c > 0 {
+                    // Every grid edge is in two quads: the sum counts each neighbour twice.
+                    let mean = s / f64::from(c);
+                    positions[v] += (mean - positions[v]) * mu;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A UV sphere as a closed triangle soup.
+    fn uv_sphere(rings: usize, segments: usize) -> Vec<[Point3; 3]> {
+        let p = |r: usize, s: usize| {
+            let theta = std::f64::consts::PI * r as f64 / rings as f64;
+            let phi = std::f64::consts::TAU * s as f64 / segments as f64;
+            Point3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos())
+        };
+        let mut out = Vec::new();
+        for r in 0..rings {
+            for s in 0..segments {
+                let (a, b, c, d) = (p(r, s), p(r + 1, s), p(r + 1, s + 1), p(r, s + 1));
+                out.push([a, b, c]);
+                out.push([a, c, d]);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn a_closed_surface_gives_only_its_outer_side() {
+        let tris = uv_sphere(40, 80);
+        let h = 0.02;
+        let grid = Grid { origin: Point3::splat(-1.0 - MARGIN as f64 * h), h };
+        let mut sorted = voxelize::voxelize(&grid, &tris);
+        let mut black: FxHashSet<u64> = sorted.iter().copied().collect();
+        well_composed::make_well_composed(&mut black, &mut sorted, 1 << 20).unwrap();
+        let traced = trace_components(&black, &sorted);
+        assert_eq!(traced.surfaces, 1);
+        // Every traced face's white side is outside the unit sphere (by more than a voxel's diagonal
+        // the inner side would be at radius < 1).
+        let inner = traced
+            .faces
+            .iter()
+            .filter(|&&(c, d)| {
+                let [i, j, k] = unpack(grid::step(c, d));
+                let centre = grid.origin + (Point3::new(i as f64, j as f64, k as f64) + 0.5) * h;
+                centre.length() < 1.0
+            })
+            .count();
+        assert_eq!(inner, 0, "{} faces", traced.faces.len());
+    }
+}
