@@ -470,11 +470,61 @@ fn mesh_refuses_clouds_that_do_not_fit_and_writes_nothing() {
     let sphere = dir.path().join("sphere.xyz");
     write_xyz(&sphere, &shapes::sphere(3000, 1.0, 5).points);
     let out = dir.path().join("out.ply");
-    assert_input_error(&run(&["mesh", sphere.to_str().unwrap(), "-o", out.to_str().unwrap()]), "disc-like");
+    assert_input_error(
+        &run(&["mesh", sphere.to_str().unwrap(), "-o", out.to_str().unwrap(), "--method", "meshless"]),
+        "disc-like",
+    );
+    let flat = dir.path().join("flat.xyz");
+    write_xyz(&flat, &shapes::plane_patch(2000, 5).points);
+    assert_input_error(
+        &run(&["mesh", flat.to_str().unwrap(), "-o", out.to_str().unwrap(), "--method", "snap"]),
+        "--method holes",
+    );
     let tiny = dir.path().join("tiny.xyz");
     write_xyz(&tiny, &shapes::sphere(5, 1.0, 5).points);
     assert_input_error(&run(&["mesh", tiny.to_str().unwrap(), "-o", out.to_str().unwrap()]), "too few");
-    assert_dir_holds_only(dir.path(), &["sphere.xyz", "tiny.xyz"]);
+    assert_dir_holds_only(dir.path(), &["sphere.xyz", "tiny.xyz", "flat.xyz"]);
+}
+
+#[test]
+fn mesh_auto_snaps_a_closed_cloud_into_a_closed_manifold() {
+    let dir = tempfile::tempdir().unwrap();
+    let torus = dir.path().join("torus.xyz");
+    write_xyz(&torus, &shapes::torus(5000, 1.0, 0.4, 5).points);
+    let out = dir.path().join("torus.ply");
+    let o = run(&["mesh", torus.to_str().unwrap(), "-o", out.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["method"], "snap");
+    let t = &r["topology"];
+    assert_eq!(
+        (t["closed"].as_bool(), t["edge_manifold"].as_bool(), t["vertex_manifold"].as_bool()),
+        (Some(true), Some(true), Some(true))
+    );
+    assert_eq!(t["genus"], 1);
+    assert_eq!(r["folds"], 0);
+    assert!(r["points_used"].as_u64().unwrap() >= 4750, "{r}");
+    for key in ["voxel_size", "tracer_bytes", "traced_faces", "stages", "peak_memory_bytes"] {
+        assert!(!r[key].is_null(), "{key}");
+    }
+    // The written mesh: every input point a vertex, in order, the triangles on them.
+    let back = pointweave::io::read(&out).unwrap();
+    assert_eq!(back.cloud.positions.len(), 5000);
+    assert_eq!(back.triangles.len() as u64, t["faces"].as_u64().unwrap());
+    // A coarser grid uses fewer points.
+    let o = run(&[
+        "mesh",
+        torus.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--method",
+        "snap",
+        "--resolution",
+        "2",
+        "--json",
+    ]);
+    let coarse: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(coarse["points_used"].as_u64() < r["points_used"].as_u64(), "{coarse}");
 }
 
 #[test]
@@ -516,6 +566,7 @@ fn every_command_writes_the_same_bytes_for_any_thread_count_and_run() {
         ("boundary-obj", vec![d("disc.xyz")], "obj"),
         ("mesh-meshless", vec![d("disc.xyz"), "--method".into(), "meshless".into()], "ply"),
         ("mesh-holes", vec![d("disc.xyz"), "--method".into(), "holes".into()], "ply"),
+        ("mesh-snap", vec![d("sphere.xyz"), "--method".into(), "snap".into()], "ply"),
         ("smooth-cloud", vec![d("noisy.xyz")], "ply"),
         ("smooth-cholesky", vec![d("noisy.xyz"), "--solver".into(), "cholesky".into()], "ply"),
         ("smooth-feature", vec![d("noisy.xyz"), "--laplacian".into(), "feature".into()], "ply"),

@@ -3,6 +3,11 @@
 //! input points, in input order and with their attributes (normals, colours); only triangles are
 //! added.
 //!
+//! `snap` (chapter 8) needs a closed cloud of any genus: volumetric snapping gives a closed,
+//! manifold mesh on most of the points (`--voxel-size` / `--resolution` set the grid; unused
+//! points stay as unreferenced vertices). `auto` takes `snap` when the boundary stage finds no
+//! closed boundary loop.
+//!
 //! `meshless` (thesis chapter 6) needs a disc-like cloud: one outer boundary. Other closed
 //! boundary loops (holes) are treated as interior points by it, as in the thesis, and reported as
 //! `holes_ignored`. `holes` (chapter 7) keeps every hole open with virtual points. `auto` runs
@@ -16,7 +21,10 @@ use clap::{Args, ValueEnum};
 use pointweave::io::Dataset;
 use pointweave::param::Spacing;
 use pointweave::progress::Progress;
-use pointweave::reconstruct::{holes, meshless, HolesParams, MeshlessBorder, MeshlessParams, MeshlessWeights};
+use pointweave::reconstruct::{
+    holes, meshless, snap, HolesParams, MeshlessBorder, MeshlessError, MeshlessParams, MeshlessWeights, SnapParams,
+    VoxelSize,
+};
 use serde_json::json;
 
 use crate::args::common::CommonArgs;
@@ -28,12 +36,15 @@ use crate::report::{emit, Timings};
 /// Triangulation methods.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum MethodArg {
-    /// Chosen from the boundary loops found (meshless for a disc-like cloud).
+    /// Chosen from the boundary loops found (meshless for a disc-like cloud, holes with holes, snap
+    /// for a closed cloud).
     Auto,
     /// Meshless parameterization (disc-like clouds; other loops are treated as interior).
     Meshless,
     /// Virtual points in every hole, holes kept open (clouds with holes).
     Holes,
+    /// Volumetric snapping (closed clouds of any genus): closed, manifold output.
+    Snap,
 }
 
 /// Interior weight choices.
@@ -85,6 +96,16 @@ pub struct MeshArgs {
     /// Linear solver.
     #[arg(long, value_enum, default_value = "auto")]
     pub solver: SolverArg,
+    /// Voxel size of the snapping grid, absolute (snap; default: --resolution × the spacing).
+    #[arg(long, conflicts_with = "resolution")]
+    pub voxel_size: Option<f64>,
+    /// Voxel size of the snapping grid in mean nearest-neighbour spacings (snap; 1.0). Larger
+    /// values give decimated meshes (fewer points used; thin parts merge, narrow tunnels close).
+    #[arg(long)]
+    pub resolution: Option<f64>,
+    /// Neighbours per point for the snapping's normals and Delaunay cover (snap; 32).
+    #[arg(long)]
+    pub snap_k: Option<usize>,
     #[command(flatten)]
     pub common: CommonArgs,
 }
@@ -122,19 +143,45 @@ pub fn run(args: MeshArgs) -> anyhow::Result<()> {
     params.solver.choice = args.solver.choice();
     let bar = Bar::new(args.common.show_progress());
     let (positions, normals) = (&data.cloud.positions, data.cloud.normals.as_deref());
-    let outcome = timings.time("mesh", || match args.method {
-        MethodArg::Meshless => meshless(positions, normals, &params, &bar).map(Outcome::Meshless),
-        MethodArg::Holes | MethodArg::Auto => {
-            holes(positions, normals, &HolesParams { meshless: params, ..HolesParams::default() }, &bar)
-                .map(Outcome::Holes)
+    let mut snap_params = SnapParams::default();
+    if let Some(h) = args.voxel_size {
+        snap_params.voxel = VoxelSize::Absolute(h);
+    }
+    if let Some(r) = args.resolution {
+        snap_params.voxel = VoxelSize::Spacings(r);
+    }
+    if let Some(k) = args.snap_k {
+        snap_params.k = k;
+    }
+    let run_snap = || snap(positions, normals, &snap_params, &bar).map_err(|e| anyhow::anyhow!("{name}: {e}"));
+    let outcome = timings.time("mesh", || -> anyhow::Result<Outcome> {
+        let fail = |e: MeshlessError| anyhow::anyhow!("{name}: {e}");
+        match args.method {
+            MethodArg::Meshless => meshless(positions, normals, &params, &bar).map(Outcome::Meshless).map_err(fail),
+            MethodArg::Snap => run_snap().map(Outcome::Snap),
+            MethodArg::Holes | MethodArg::Auto => {
+                match holes(positions, normals, &HolesParams { meshless: params, ..HolesParams::default() }, &bar) {
+                    Ok(r) => Ok(Outcome::Holes(r)),
+                    Err(MeshlessError::NoBoundary { .. }) if args.method == MethodArg::Auto => {
+                        run_snap().map(Outcome::Snap)
+                    }
+                    Err(e) => Err(fail(e)),
+                }
+            }
         }
     });
     bar.finish();
-    let outcome = outcome.map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+    let outcome = outcome?;
+    if let Outcome::Snap(r) = &outcome {
+        let out = Dataset { triangles: r.mesh.triangles.clone(), edges: Vec::new(), polylines: Vec::new(), ..data };
+        timings.time("write", || pointweave::io::write(&args.output.output, &out, &args.output.options()))?;
+        return report_snap(&args, &name, r, timings);
+    }
     let n = data.cloud.positions.len();
     let tri = match &outcome {
         Outcome::Meshless(r) => &r.triangulation,
         Outcome::Holes(r) => &r.triangulation,
+        Outcome::Snap(_) => unreachable!("written above"),
     };
     let out = Dataset { triangles: tri.mesh.triangles.clone(), edges: Vec::new(), polylines: Vec::new(), ..data };
     timings.time("write", || pointweave::io::write(&args.output.output, &out, &args.output.options()))?;
@@ -171,6 +218,7 @@ pub fn run(args: MeshArgs) -> anyhow::Result<()> {
             "points_moved_out": r.points_moved_out,
             "constraint_conflicts": r.constraint_conflicts,
         }),
+        Outcome::Snap(_) => json!({}),
     };
     if let (Some(obj), serde_json::Value::Object(more)) = (report.as_object_mut(), fields) {
         obj.extend(more);
@@ -199,10 +247,68 @@ pub fn run(args: MeshArgs) -> anyhow::Result<()> {
     emit(args.common.json, args.common.quiet, &report, &summary)
 }
 
-/// The result of either method.
+/// The result of any method.
 enum Outcome {
     Meshless(pointweave::reconstruct::MeshlessResult),
     Holes(pointweave::reconstruct::HolesResult),
+    Snap(pointweave::reconstruct::SnapResult),
+}
+
+/// The report of a snapping run.
+fn report_snap(
+    args: &MeshArgs,
+    name: &str,
+    r: &pointweave::reconstruct::SnapResult,
+    timings: Timings,
+) -> anyhow::Result<()> {
+    let t = &r.topology;
+    let n = r.mesh.vertices.len();
+    let report = json!({
+        "command": "mesh",
+        "method": "snap",
+        "input": name,
+        "output": args.output.output.display().to_string(),
+        "points": n,
+        "points_used": r.points_used,
+        "points_unused": n - r.points_used,
+        "spacing": r.spacing,
+        "voxel_size": r.voxel_size,
+        "resolution": r.voxel_size / r.spacing,
+        "cover_triangles": r.cover_triangles,
+        "black_voxels": r.black_voxels,
+        "repair_voxels": r.repair_voxels,
+        "traced_faces": r.traced_faces,
+        "tracer_bytes": r.tracer_bytes,
+        "grid_vertices": r.grid_vertices,
+        "surfaces": r.surfaces,
+        "nested_skipped": r.nested_skipped,
+        "pieces_dropped": r.pieces_dropped,
+        "double_sided_points": r.double_sided_points,
+        "duplicates_collapsed": r.duplicates_collapsed,
+        "duplicates_moved": r.duplicates_moved,
+        "edge_flips": r.edge_flips,
+        "fold_vertices_removed": r.fold_vertices_removed,
+        "folds_initial": r.folds_initial,
+        "folds": r.folds,
+        "smooth_snap_iterations": r.smooth_snap_iterations,
+        "leak_coarsenings": r.leak_coarsenings,
+        "topology": t,
+        "stages": r.stage_seconds.iter().map(|(k, v)| (k.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
+        "peak_memory_bytes": peak_memory_bytes(),
+        "timings": timings.to_json(),
+    });
+    let genus = t.genus.map_or("none".to_string(), |g| format!("{g}"));
+    let summary = vec![format!(
+        "wrote {} (snap: {} of {n} points, {} triangles, closed {}, manifold {}, genus {genus}, {} folds; voxel {:.3} spacings)",
+        args.output.output.display(),
+        r.points_used,
+        t.faces,
+        t.closed,
+        t.edge_manifold && t.vertex_manifold,
+        r.folds,
+        r.voxel_size / r.spacing,
+    )];
+    emit(args.common.json, args.common.quiet, &report, &summary)
 }
 
 /// Peak resident memory of this process so far (`VmHWM` on Linux; `null` elsewhere).

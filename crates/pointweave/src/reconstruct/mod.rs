@@ -27,6 +27,6 @@ pub use meshless::{
     meshless, meshless_system, MeshlessBorder, MeshlessError, MeshlessParams, MeshlessResult, MeshlessSystem,
     MeshlessWeights, Triangulation,
 };
-pub use snap::{snap, SnapError, SnapParams, SnapResult, VoxelSize};
 pub use planar::{constrained_2d, delaunay_2d, ConstrainedTriangulation, PlanarError, PlanarTriangulation};
+pub use snap::{snap, SnapError, SnapParams, SnapResult, VoxelSize};
 pub use weatherill_hassan::{fill_polygon, FillError, FillParams, PolygonFill};

@@ -69,17 +69,13 @@ impl CollapseMesh {
         if u == v {
             return false;
         }
-        let shared: Vec<u32> = self.faces_of[u as usize]
-            .iter()
-            .copied()
-            .filter(|&f| self.triangles[f as usize].contains(&v))
-            .collect();
+        let shared: Vec<u32> =
+            self.faces_of[u as usize].iter().copied().filter(|&f| self.triangles[f as usize].contains(&v)).collect();
         if shared.len() != 2 {
             return false;
         }
-        let opposite = |f: u32| -> u32 {
-            self.triangles[f as usize].iter().copied().find(|&w| w != u && w != v).unwrap_or(u)
-        };
+        let opposite =
+            |f: u32| -> u32 { self.triangles[f as usize].iter().copied().find(|&w| w != u && w != v).unwrap_or(u) };
         let (a, b) = (opposite(shared[0]), opposite(shared[1]));
         if a == b {
             return false;

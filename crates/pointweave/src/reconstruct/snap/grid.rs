@@ -32,7 +32,7 @@ pub(crate) fn unpack(key: u64) -> [u64; 3] {
 #[inline]
 pub(crate) fn step(key: u64, dir: u8) -> u64 {
     let unit = 1u64 << (BITS * u32::from(dir / 2));
-    if dir % 2 == 0 {
+    if dir.is_multiple_of(2) {
         key + unit
     } else {
         key - unit
@@ -48,7 +48,7 @@ pub(crate) fn opposite(dir: u8) -> u8 {
 /// The unit vector of a direction.
 pub(crate) fn dir_vector(dir: u8) -> Point3 {
     let mut v = [0.0; 3];
-    v[usize::from(dir / 2)] = if dir % 2 == 0 { 1.0 } else { -1.0 };
+    v[usize::from(dir / 2)] = if dir.is_multiple_of(2) { 1.0 } else { -1.0 };
     Point3::from_array(v)
 }
 
@@ -88,7 +88,7 @@ pub(crate) fn face_corners(cell: u64, dir: u8) -> [u64; 4] {
     let a = usize::from(dir / 2);
     let (u, w) = ((a + 1) % 3, (a + 2) % 3);
     let mut base = unpack(cell);
-    if dir % 2 == 0 {
+    if dir.is_multiple_of(2) {
         base[a] += 1;
     }
     let at = |du: u64, dw: u64| {
@@ -97,7 +97,7 @@ pub(crate) fn face_corners(cell: u64, dir: u8) -> [u64; 4] {
         c[w] += dw;
         pack(c[0], c[1], c[2])
     };
-    if dir % 2 == 0 {
+    if dir.is_multiple_of(2) {
         [at(0, 0), at(1, 0), at(1, 1), at(0, 1)]
     } else {
         [at(0, 0), at(0, 1), at(1, 1), at(1, 0)]

@@ -29,6 +29,13 @@
 //!   sheet and the same points are reached from opposite sides. When more than
 //!   [`SnapParams::leak_share`] of the used points are reached from both sides, the method refuses
 //!   with [`SnapError::Holes`] and names `--method holes` instead of returning a double wall.
+//!   Holes narrower than the fans of their rim (about three spacings in radius with k = 32) are
+//!   bridged by the cover and come out closed over, without a warning; the boundary stage
+//!   (`--method auto` runs it first) is the check for those.
+//! * Default voxel 1.0 spacing and k = 32, not the thesis's 0.5 and 12: on randomly sampled
+//!   clouds smaller k misses Delaunay neighbours, the fans leave gaps and a 0.5 grid leaks
+//!   through them. When the grid leaks anyway, a relative voxel size is coarsened by 1.5 up to
+//!   [`SnapParams::coarsen_on_leak`] times before the cloud is declared to have holes.
 //! * Unused points stay in the output as unreferenced vertices: vertices are the input points in
 //!   input order, with their attributes.
 
@@ -70,9 +77,11 @@ pub enum VoxelSize {
 /// Parameters of [`snap`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct SnapParams {
-    /// Neighbours per point for the normals and the local Delaunay fans of the cover (16).
+    /// Neighbours per point for the normals and the local Delaunay fans of the cover (32: with
+    /// fewer, the fans of randomly sampled clouds miss Delaunay neighbours and the cover leaks).
     pub k: usize,
-    /// Voxel size (`Spacings(0.5)`).
+    /// Voxel size (`Spacings(1.0)`; the thesis's 0.5 leaks through the cover gaps of randomly
+    /// sampled clouds).
     pub voxel: VoxelSize,
     /// Smooth-snap iterations at most (10).
     pub smooth_snap_iterations: usize,
@@ -81,8 +90,12 @@ pub struct SnapParams {
     /// Normal-guided edge flips before the smooth-snap iteration (on).
     pub edge_flips: bool,
     /// Share of used points reached from both sides above which the cloud is said to have holes
-    /// (0.1).
+    /// (0.05).
     pub leak_share: f64,
+    /// With a relative voxel size: how many times to retry at 1.5 × the voxel size when the
+    /// outside leaks in (a closed but unevenly sampled cloud whose cover has gaps) before
+    /// refusing with [`SnapError::Holes`] (2).
+    pub coarsen_on_leak: usize,
     /// Cap on the voxel tests of the voxelization (bounding-box cells summed over the cover
     /// triangles), against a voxel size far below the spacing (4·10⁹).
     pub max_voxel_tests: u64,
@@ -91,12 +104,13 @@ pub struct SnapParams {
 impl Default for SnapParams {
     fn default() -> Self {
         SnapParams {
-            k: 24,
+            k: 32,
             voxel: VoxelSize::Spacings(1.0),
+            coarsen_on_leak: 2,
             smooth_snap_iterations: 10,
             smooth_step: 0.5,
             edge_flips: true,
-            leak_share: 0.1,
+            leak_share: 0.05,
             max_voxel_tests: 4_000_000_000,
         }
     }
@@ -221,6 +235,8 @@ pub struct SnapResult {
     pub folds: usize,
     /// Smooth-snap iterations run.
     pub smooth_snap_iterations: usize,
+    /// Times the voxel size was coarsened because the outside leaked in.
+    pub leak_coarsenings: usize,
     /// Topology of the output (the `pointweave check` report).
     pub topology: TopologyReport,
     /// Wall time per stage, seconds.
@@ -348,6 +364,17 @@ pub fn snap(
     lap("snapping", &mut stages);
     if best.double_sided as f64 > params.leak_share * best.used_before_collapse as f64 {
         progress.finish();
+        if let (VoxelSize::Spacings(r), true) = (params.voxel, params.coarsen_on_leak > 0) {
+            let coarser = SnapParams {
+                voxel: VoxelSize::Spacings(r * 1.5),
+                coarsen_on_leak: params.coarsen_on_leak - 1,
+                ..params.clone()
+            };
+            return snap(points, normals, &coarser, progress).map(|mut r| {
+                r.leak_coarsenings += 1;
+                r
+            });
+        }
         return Err(SnapError::Holes {
             double_sided: best.double_sided,
             used: best.used_before_collapse,
@@ -394,6 +421,7 @@ pub fn snap(
         folds_initial,
         folds: best.folds,
         smooth_snap_iterations: iterations,
+        leak_coarsenings: 0,
         topology,
         mesh,
         stage_seconds: stages,
@@ -470,10 +498,8 @@ fn trace_components(black: &FxHashSet<u64>, sorted: &[u64]) -> Traced {
         let [i, j, k] = unpack(seed);
         // Parity of the x-faces of earlier surfaces on the ray from the seed towards −x.
         if surfaces > 0 {
-            let crossings: u32 = (0..i)
-                .filter_map(|x| visited.get(&pack(x, j, k)))
-                .map(|bits| (bits & 0b11).count_ones())
-                .sum();
+            let crossings: u32 =
+                (0..i).filter_map(|x| visited.get(&pack(x, j, k))).map(|bits| (bits & 0b11).count_ones()).sum();
             if crossings % 2 == 1 {
                 nested_skipped += 1;
                 continue;

@@ -14,8 +14,8 @@ use crate::types::Point3;
 /// cube of half edge `e` centred at the origin.
 pub(crate) fn triangle_box_overlap(v: [Point3; 3], e: f64) -> bool {
     // Box axes.
-    for axis in 0..3 {
-        let (lo, hi) = min_max([v[0][axis], v[1][axis], v[2][axis]]);
+    for axis in [Point3::X, Point3::Y, Point3::Z] {
+        let (lo, hi) = min_max([v[0].dot(axis), v[1].dot(axis), v[2].dot(axis)]);
         if lo > e || hi < -e {
             return false;
         }
@@ -62,10 +62,7 @@ pub(crate) fn bbox_cells(grid: &Grid, t: [Point3; 3]) -> [(u64, u64); 3] {
 
 /// Number of voxels in the bounding boxes of all triangles (an upper bound on the work).
 pub(crate) fn bbox_volume(grid: &Grid, triangles: &[[Point3; 3]]) -> u64 {
-    triangles
-        .par_iter()
-        .map(|&t| bbox_cells(grid, t).iter().map(|(lo, hi)| hi - lo + 1).product::<u64>())
-        .sum()
+    triangles.par_iter().map(|&t| bbox_cells(grid, t).iter().map(|(lo, hi)| hi - lo + 1).product::<u64>()).sum()
 }
 
 /// The sorted, deduplicated keys of the voxels touched by `triangles`.
