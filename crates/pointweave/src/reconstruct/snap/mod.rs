@@ -5,7 +5,9 @@
 //!    ([`crate::local_delaunay::delaunay_cover`]), a barrier between inside and outside.
 //! 2. **Voxelization** ([`voxelize`](self)): every voxel a cover triangle touches is black (exact
 //!    triangle/box test, no sampling gaps), then the black set is made *well-composed*
-//!    (`well_composed`: only white voxels turn black) so that its boundary is a 2-manifold.
+//!    (`well_composed`: only white voxels turn black) so that its boundary is a 2-manifold; before
+//!    that, a morphological closing (`closing`) fills the gaps that the cover of a randomly
+//!    sampled cloud has where its local triangulations disagree.
 //! 3. **Outer-surface tracing** (`trace`): from the face on the −x side of the lexicographically
 //!    first black voxel, a face walk over the outer boundary only (memory ∝ surface, not volume);
 //!    one seed per black component, components enclosed by an earlier surface skipped (ray parity).
@@ -39,6 +41,7 @@
 //! * Unused points stay in the output as unreferenced vertices: vertices are the input points in
 //!   input order, with their attributes.
 
+mod closing;
 mod collapse;
 mod grid;
 mod trace;
@@ -96,6 +99,10 @@ pub struct SnapParams {
     /// outside leaks in (a closed but unevenly sampled cloud whose cover has gaps) before
     /// refusing with [`SnapError::Holes`] (2).
     pub coarsen_on_leak: usize,
+    /// Close the gaps of the Delaunay cover with a morphological closing of the black voxels by
+    /// the 3×3×3 box (`closing`; on). Off, a randomly sampled cloud of a million points
+    /// leaks through the cover at one spacing.
+    pub close_gaps: bool,
     /// Cap on the voxel tests of the voxelization (bounding-box cells summed over the cover
     /// triangles), against a voxel size far below the spacing (4·10⁹).
     pub max_voxel_tests: u64,
@@ -107,6 +114,7 @@ impl Default for SnapParams {
             k: 32,
             voxel: VoxelSize::Spacings(1.0),
             coarsen_on_leak: 2,
+            close_gaps: true,
             smooth_snap_iterations: 10,
             smooth_step: 0.5,
             edge_flips: true,
@@ -205,6 +213,8 @@ pub struct SnapResult {
     pub black_voxels: usize,
     /// Voxels turned black by the well-composed repair.
     pub repair_voxels: usize,
+    /// Voxels turned black by the closing of the cover's gaps ([`SnapParams::close_gaps`]).
+    pub closing_voxels: usize,
     /// Faces of the traced outer surfaces.
     pub traced_faces: usize,
     /// Bytes held by the tracer: the black set and the visited-face map.
@@ -235,8 +245,11 @@ pub struct SnapResult {
     pub folds: usize,
     /// Smooth-snap iterations run.
     pub smooth_snap_iterations: usize,
-    /// Times the voxel size was coarsened because the outside leaked in.
-    pub leak_coarsenings: usize,
+    /// Attempts that leaked before this one (0: the first grid held; see
+    /// [`SnapParams::close_gaps`] and [`SnapParams::coarsen_on_leak`]).
+    pub leak_retries: usize,
+    /// Whether the cover's gaps were closed (the first attempt leaked).
+    pub gaps_closed: bool,
     /// Topology of the output (the `pointweave check` report).
     pub topology: TopologyReport,
     /// Wall time per stage, seconds.
@@ -277,16 +290,70 @@ pub fn snap(
         return Err(SnapError::Cancelled);
     }
 
-    // The grid.
-    let h = match params.voxel {
+    let base = match params.voxel {
         VoxelSize::Spacings(r) => r * spacing,
         VoxelSize::Absolute(h) => h,
     };
-    if !(h.is_finite() && h > 0.0) {
+    if !(base.is_finite() && base > 0.0) {
         return Err(SnapError::InvalidParameter(format!(
-            "voxel size {h:e} (spacing {spacing:e}) must be positive and finite"
+            "voxel size {base:e} (spacing {spacing:e}) must be positive and finite"
         )));
     }
+    // Attempts: as asked; then, if the outside leaks in, with the cover's gaps closed; then
+    // coarser (relative voxel sizes only).
+    let mut attempts = vec![(base, false)];
+    if params.close_gaps {
+        attempts.push((base, true));
+    }
+    if matches!(params.voxel, VoxelSize::Spacings(_)) {
+        let mut h = base;
+        for _ in 0..params.coarsen_on_leak {
+            h *= 1.5;
+            attempts.push((h, params.close_gaps));
+        }
+    }
+    let cover = Cover { triangles: &triangles, count: cover_triangles, spacing };
+    let mut last_leak = None;
+    for (attempt, &(h, closing)) in attempts.iter().enumerate() {
+        match snap_at(points, &sample, &cover, h, closing, params, progress, &mut stages) {
+            Err(leak @ SnapError::Holes { .. }) => last_leak = Some(leak),
+            Ok(mut r) => {
+                r.leak_retries = attempt;
+                r.gaps_closed = closing;
+                return Ok(r);
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    Err(last_leak.unwrap_or(SnapError::NoSurface { cover_triangles }))
+}
+
+/// The cover triangles and what was measured on the way to them.
+struct Cover<'a> {
+    triangles: &'a [[Point3; 3]],
+    count: usize,
+    spacing: f64,
+}
+
+/// Steps 2–5 at voxel size `h`, with or without the closing; a leak is `Err(Holes)`.
+#[allow(clippy::too_many_arguments)]
+fn snap_at(
+    points: &[Point3],
+    sample: &SurfaceSample,
+    cover: &Cover<'_>,
+    h: f64,
+    closing: bool,
+    params: &SnapParams,
+    progress: &dyn Progress,
+    stages: &mut Vec<(&'static str, f64)>,
+) -> Result<SnapResult, SnapError> {
+    let (triangles, cover_triangles, spacing) = (cover.triangles, cover.count, cover.spacing);
+    let mut clock = Instant::now();
+    let mut lap = |name: &'static str, stages: &mut Vec<(&'static str, f64)>| {
+        stages.push((name, clock.elapsed().as_secs_f64()));
+        clock = Instant::now();
+    };
+    // The grid.
     let bbox = Aabb::from_points(points).ok_or(SnapError::NoSurface { cover_triangles })?;
     let grid = Grid { origin: bbox.min - Point3::splat(MARGIN as f64 * h), h };
     let size = bbox.size();
@@ -296,13 +363,17 @@ pub fn snap(
             return Err(SnapError::GridTooLarge { axis: name, cells, max: CELLS, voxel_size: h });
         }
     }
-    let tests = voxelize::bbox_volume(&grid, &triangles);
+    let tests = voxelize::bbox_volume(&grid, triangles);
     if tests > params.max_voxel_tests {
         return Err(SnapError::TooFine { voxel_size: h, ratio: h / spacing, tests, cap: params.max_voxel_tests });
     }
     progress.start("voxelization", 0);
-    let mut sorted = voxelize::voxelize(&grid, &triangles);
-    drop(triangles);
+    let mut sorted = voxelize::voxelize(&grid, triangles);
+    let cover_voxels = sorted.len();
+    if closing {
+        sorted = closing::close(&sorted);
+    }
+    let closing_voxels = sorted.len() - cover_voxels;
     let mut black: FxHashSet<u64> = FxHashSet::with_capacity_and_hasher(sorted.len(), Default::default());
     black.extend(sorted.iter().copied());
     let cap = sorted.len().max(1000);
@@ -316,7 +387,7 @@ pub fn snap(
         }
     };
     progress.finish();
-    lap("voxelization", &mut stages);
+    lap("voxelization", stages);
     if progress.is_cancelled() {
         return Err(SnapError::Cancelled);
     }
@@ -329,7 +400,7 @@ pub fn snap(
     let black_voxels = black.len();
     drop(black);
     drop(sorted);
-    lap("tracing", &mut stages);
+    lap("tracing", stages);
     if progress.is_cancelled() {
         return Err(SnapError::Cancelled);
     }
@@ -354,58 +425,47 @@ pub fn snap(
         s
     };
     drop(corners);
-    lap("grid mesh", &mut stages);
+    lap("grid mesh", stages);
 
     let grid_mesh = GridMesh { quads, quad_dir, vertex_surface, surfaces: traced.surfaces };
-    let context = Context { points, sample: &sample, grid_mesh: &grid_mesh, point_count: points.len() };
+    let context = Context { points, sample, grid_mesh: &grid_mesh, point_count: points.len() };
     progress.start("snapping", 0);
     let mut positions = grid_positions;
-    let mut best = context.snap_once(&positions, params.edge_flips)?;
-    lap("snapping", &mut stages);
-    if best.double_sided as f64 > params.leak_share * best.used_before_collapse as f64 {
-        progress.finish();
-        if let (VoxelSize::Spacings(r), true) = (params.voxel, params.coarsen_on_leak > 0) {
-            let coarser = SnapParams {
-                voxel: VoxelSize::Spacings(r * 1.5),
-                coarsen_on_leak: params.coarsen_on_leak - 1,
-                ..params.clone()
-            };
-            return snap(points, normals, &coarser, progress).map(|mut r| {
-                r.leak_coarsenings += 1;
-                r
-            });
-        }
-        return Err(SnapError::Holes {
-            double_sided: best.double_sided,
-            used: best.used_before_collapse,
-            example: best.double_sided_example,
-        });
-    }
+    let mut best = context.snap_once(&positions, params.edge_flips, params.leak_share)?;
+    lap("snapping", stages);
     let folds_initial = best.folds_initial;
     let mut iterations = 0;
+    let mut stalled = 0;
     while best.folds > 0 && iterations < params.smooth_snap_iterations {
         if progress.is_cancelled() {
             return Err(SnapError::Cancelled);
         }
         iterations += 1;
         context.smooth_near_folds(&mut positions, &best, params.smooth_step);
-        let next = context.snap_once(&positions, params.edge_flips)?;
+        let next = context.snap_once(&positions, params.edge_flips, 1.0)?;
         if next.folds < best.folds {
             best = next;
+            stalled = 0;
+        } else {
+            stalled += 1;
+            if stalled == 2 {
+                break;
+            }
         }
     }
     progress.finish();
-    lap("smooth-snap", &mut stages);
+    lap("smooth-snap", stages);
 
     let mesh = TriMesh { vertices: points.to_vec(), triangles: best.triangles };
     let topology = topology_report(&mesh)?;
-    lap("check", &mut stages);
+    lap("check", stages);
     Ok(SnapResult {
         spacing,
         voxel_size: h,
         cover_triangles,
         black_voxels,
         repair_voxels,
+        closing_voxels,
         traced_faces,
         tracer_bytes,
         surfaces: best.surfaces_kept,
@@ -421,10 +481,11 @@ pub fn snap(
         folds_initial,
         folds: best.folds,
         smooth_snap_iterations: iterations,
-        leak_coarsenings: 0,
+        leak_retries: 0,
+        gaps_closed: closing,
         topology,
         mesh,
-        stage_seconds: stages,
+        stage_seconds: stages.clone(),
     })
 }
 
@@ -589,8 +650,6 @@ struct Snapped {
     /// Input points of the folded triangles.
     fold_points: Vec<u32>,
     double_sided: usize,
-    double_sided_example: usize,
-    used_before_collapse: usize,
     surfaces_kept: usize,
     pieces_dropped: usize,
 }
@@ -603,7 +662,7 @@ impl Context<'_> {
     }
 
     /// Snaps the grid mesh at `positions` (module docs, steps 4–5 without the iteration).
-    fn snap_once(&self, positions: &[Point3], flips: bool) -> Result<Snapped, SnapError> {
+    fn snap_once(&self, positions: &[Point3], flips: bool, leak_share: f64) -> Result<Snapped, SnapError> {
         let gm = self.grid_mesh;
         let mut point_of: Vec<u32> = positions.par_iter().map(|&g| self.nearest(g)).collect();
         // Surfaces reaching fewer than 4 distinct points are dropped.
@@ -641,6 +700,14 @@ impl Context<'_> {
         two_sided.sort_unstable();
         let used_before_collapse = per_point.len();
         drop(per_point);
+        // A leak is decided here, before the costly part.
+        if two_sided.len() as f64 > leak_share * used_before_collapse as f64 {
+            return Err(SnapError::Holes {
+                double_sided: two_sided.len(),
+                used: used_before_collapse,
+                example: two_sided.first().map_or(0, |&p| p as usize),
+            });
+        }
 
         // Triangles: each quad along the diagonal with the closer snapped ends.
         let pts = self.points;
@@ -719,8 +786,6 @@ impl Context<'_> {
             folds,
             fold_points,
             double_sided: two_sided.len(),
-            double_sided_example: two_sided.first().map_or(0, |&p| p as usize),
-            used_before_collapse,
             surfaces_kept,
             pieces_dropped: gm.surfaces - surfaces_kept,
         })
