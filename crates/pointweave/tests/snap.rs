@@ -16,7 +16,7 @@ fn check_closed(name: &str, points: &[Point3], r: &SnapResult, genus: f64) {
     // Interpolation: the vertices are the input points, unchanged and in order.
     assert_eq!(r.mesh.vertices, points, "{name}");
     let used = r.points_used as f64 / points.len() as f64;
-    assert!(used >= 0.95, "{name}: {:.3} of the points used", used);
+    assert!(used >= 0.99, "{name}: {:.3} of the points used", used);
     assert_eq!(r.folds, 0, "{name}: folds left");
 }
 

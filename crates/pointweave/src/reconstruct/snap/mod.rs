@@ -44,6 +44,7 @@
 mod closing;
 mod collapse;
 mod grid;
+mod insert;
 mod trace;
 mod voxelize;
 mod well_composed;
@@ -103,6 +104,12 @@ pub struct SnapParams {
     /// the 3×3×3 box (`closing`; on). Off, a randomly sampled cloud of a million points
     /// leaks through the cover at one spacing.
     pub close_gaps: bool,
+    /// Insert the points no grid vertex snapped to into the triangle of a nearby vertex they
+    /// project into (a 1→3 split, then normal-guided flips; on). Off, a scan with uneven density
+    /// uses 85–90% of its points at the default grid; on, nearly all. Splits keep the mesh a closed
+    /// manifold of the same genus. Only when the voxel asked for is at most one spacing: a
+    /// coarser grid asks for a decimated mesh.
+    pub insert_unused: bool,
     /// Cap on the voxel tests of the voxelization (bounding-box cells summed over the cover
     /// triangles), against a voxel size far below the spacing (4·10⁹).
     pub max_voxel_tests: u64,
@@ -115,6 +122,7 @@ impl Default for SnapParams {
             voxel: VoxelSize::Spacings(1.0),
             coarsen_on_leak: 2,
             close_gaps: true,
+            insert_unused: true,
             smooth_snap_iterations: 10,
             smooth_step: 0.5,
             edge_flips: true,
@@ -239,6 +247,9 @@ pub struct SnapResult {
     pub fold_vertices_removed: usize,
     /// Edge flips made.
     pub edge_flips: usize,
+    /// Points that no grid vertex snapped to, inserted afterwards into the triangle they
+    /// project into ([`SnapParams::insert_unused`]).
+    pub points_inserted: usize,
     /// Folded triangles before any optimization.
     pub folds_initial: usize,
     /// Folded triangles left (normal against the outward normals of the corners).
@@ -312,7 +323,10 @@ pub fn snap(
             attempts.push((h, params.close_gaps));
         }
     }
-    let cover = Cover { triangles: &triangles, count: cover_triangles, spacing };
+    // Insertion fills the mesh up to every point; a grid asked coarser than the spacing asks for
+    // a decimated mesh, so it gets none.
+    let insert = params.insert_unused && base <= spacing * (1.0 + 1e-9);
+    let cover = Cover { triangles: &triangles, count: cover_triangles, spacing, insert };
     let mut last_leak = None;
     for (attempt, &(h, closing)) in attempts.iter().enumerate() {
         match snap_at(points, &sample, &cover, h, closing, params, progress, &mut stages) {
@@ -333,6 +347,8 @@ struct Cover<'a> {
     triangles: &'a [[Point3; 3]],
     count: usize,
     spacing: f64,
+    /// Whether to insert the unused points at the end.
+    insert: bool,
 }
 
 /// Steps 2–5 at voxel size `h`, with or without the closing; a leak is `Err(Holes)`.
@@ -456,7 +472,22 @@ fn snap_at(
     progress.finish();
     lap("smooth-snap", stages);
 
-    let mesh = TriMesh { vertices: points.to_vec(), triangles: best.triangles };
+    let clock_insert = Instant::now();
+    let mut mesh = TriMesh { vertices: points.to_vec(), triangles: std::mem::take(&mut best.triangles) };
+    let inserted = if cover.insert { insert::insert_unused(&mut mesh, sample, &mut best.normals, progress) } else { 0 };
+    let mut folds_after_insert = flipped_against(&mesh, &best.normals);
+    if folds_after_insert > 0 && inserted > 0 {
+        // Splits near creases can fold: remove a vertex of every such triangle again.
+        let nm = &best.normals;
+        let folded = |t: [u32; 3]| {
+            let [a, b, c] = t.map(|i| points[i as usize]);
+            let m: Vector3 = t.iter().map(|&i| nm[i as usize]).sum();
+            (b - a).cross(c - a).dot(m) <= 0.0
+        };
+        best.vertices_removed += remove_fold_vertices(&mut mesh.triangles, points.len(), &folded);
+        folds_after_insert = flipped_against(&mesh, &best.normals);
+    }
+    stages.push(("insertion", clock_insert.elapsed().as_secs_f64()));
     let topology = topology_report(&mesh)?;
     lap("check", stages);
     Ok(SnapResult {
@@ -479,7 +510,8 @@ fn snap_at(
         fold_vertices_removed: best.vertices_removed,
         edge_flips: best.edge_flips,
         folds_initial,
-        folds: best.folds,
+        folds: folds_after_insert,
+        points_inserted: inserted,
         smooth_snap_iterations: iterations,
         leak_retries: 0,
         gaps_closed: closing,
@@ -638,6 +670,8 @@ struct Context<'a> {
 struct Snapped {
     /// Output triangles (input indices).
     triangles: Vec<[u32; 3]>,
+    /// Outward unit normals of the used points (zero elsewhere).
+    normals: Vec<Vector3>,
     /// Input point of every grid vertex (after the collapses: of the vertex it ended in), or
     /// `u32::MAX` for a dropped surface.
     point_of_grid: Vec<u32>,
@@ -777,6 +811,7 @@ impl Context<'_> {
             })
             .collect();
         Ok(Snapped {
+            normals,
             vertices_removed,
             triangles: tmp.triangles,
             point_of_grid,
