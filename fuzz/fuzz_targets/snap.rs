@@ -1,0 +1,19 @@
+#![no_main]
+//! Volumetric snapping (`reconstruct::snap`) of an arbitrary small cloud (fuzz/README.md): a
+//! clean error, or a mesh that validates, is closed, edge- and vertex-manifold and consistently
+//! oriented, whose vertices are the input points unchanged.
+use pointweave::progress::NoProgress;
+use pointweave::reconstruct::{snap, SnapParams};
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    let points = pointweave_fuzz::points(data, 400);
+    let Ok(r) = snap(&points, None, &SnapParams::default(), &NoProgress) else {
+        return;
+    };
+    pointweave::mesh::validate(&r.mesh).expect("the mesh validates");
+    let t = &r.topology;
+    assert!(t.closed && t.edge_manifold && t.vertex_manifold, "not a closed manifold: {t:?}");
+    assert!(t.consistently_oriented, "inconsistent orientation");
+    assert_eq!(r.mesh.vertices, points, "vertices are not the input points");
+    assert_eq!(t.referenced_vertices, r.points_used);
+});
