@@ -145,6 +145,25 @@ impl CollapseMesh {
         ok && self.try_collapse(u, v, scratch)
     }
 
+    /// Collapses `(u, v)` into `v` if the link condition allows it and fewer of the triangles that
+    /// change are `bad` afterwards than before (the two on the edge count as before, not after).
+    pub(crate) fn try_collapse_reducing(
+        &mut self,
+        u: u32,
+        v: u32,
+        scratch: &mut Scratch,
+        bad: impl Fn([u32; 3]) -> bool,
+    ) -> bool {
+        let faces = &self.faces_of[u as usize];
+        let before = faces.iter().filter(|&&f| bad(self.triangles[f as usize])).count();
+        let after = faces
+            .iter()
+            .map(|&f| self.triangles[f as usize])
+            .filter(|t| !t.contains(&v) && bad(t.map(|w| if w == u { v } else { w })))
+            .count();
+        after < before && self.try_collapse(u, v, scratch)
+    }
+
     /// The live triangles.
     pub(crate) fn live_triangles(&self) -> impl Iterator<Item = (usize, [u32; 3])> + '_ {
         self.triangles.iter().enumerate().filter(|(f, _)| self.alive[*f]).map(|(f, &t)| (f, t))
@@ -186,23 +205,33 @@ pub(crate) fn collapse_to_points(
     let mut scratch = Scratch::default();
     let mut nb = Vec::new();
     let n = point_of.len() as u32;
-    // Same-point collapses until nothing changes.
-    loop {
+    // Same-point collapses: each vertex absorbs its same-point neighbours until none is left
+    // that the link condition admits (a merge brings new neighbours, so it looks again); then
+    // one more sweep for merges that earlier collapses made admissible.
+    let mut same = Vec::new();
+    for sweep in 0..2 {
         let mut changed = 0;
         for u in 0..n {
             if !mesh.is_alive(u) {
                 continue;
             }
-            mesh.neighbours(u, &mut nb);
-            let same: Vec<u32> = nb.iter().copied().filter(|&w| point_of[w as usize] == point_of[u as usize]).collect();
-            for w in same {
-                if mesh.is_alive(w) && mesh.try_collapse(w, u, &mut scratch) {
-                    changed += 1;
+            loop {
+                mesh.neighbours(u, &mut nb);
+                same.clear();
+                same.extend(nb.iter().copied().filter(|&w| point_of[w as usize] == point_of[u as usize]));
+                let before = changed;
+                for &w in &same {
+                    if mesh.is_alive(w) && mesh.try_collapse(w, u, &mut scratch) {
+                        changed += 1;
+                    }
+                }
+                if changed == before {
+                    break;
                 }
             }
         }
         counts.same_point += changed;
-        if changed == 0 {
+        if changed == 0 || sweep == 1 {
             break;
         }
     }

@@ -45,6 +45,7 @@ mod closing;
 mod collapse;
 mod grid;
 mod insert;
+mod mates;
 mod trace;
 mod voxelize;
 mod well_composed;
@@ -104,6 +105,10 @@ pub struct SnapParams {
     /// the 3×3×3 box (`closing`; on). Off, a randomly sampled cloud of a million points
     /// leaks through the cover at one spacing.
     pub close_gaps: bool,
+    /// Add to the cover, across every rim edge of every fan, the Delaunay mate triangle of the
+    /// point's projected neighbours (`mates`; on): it closes the holes that nearly cocircular
+    /// points leave in the union of fans.
+    pub mate_triangles: bool,
     /// Insert the points no grid vertex snapped to into the triangle of a nearby vertex they
     /// project into (a 1→3 split, then normal-guided flips; on). Off, a scan with uneven density
     /// uses 85–90% of its points at the default grid; on, nearly all. Splits keep the mesh a closed
@@ -123,6 +128,7 @@ impl Default for SnapParams {
             coarsen_on_leak: 2,
             close_gaps: true,
             insert_unused: true,
+            mate_triangles: true,
             smooth_snap_iterations: 10,
             smooth_step: 0.5,
             edge_flips: true,
@@ -291,10 +297,16 @@ pub fn snap(
     let spacing = average_spacing(&sample.tree)?;
     lap("normals", &mut stages);
     progress.start("Delaunay cover", 0);
-    let cover = delaunay_cover(sample.delaunay()?);
+    let dn = sample.delaunay()?;
+    let mut cover: Vec<[u32; 3]> = delaunay_cover(dn).into_iter().map(|(t, _)| t).collect();
+    if params.mate_triangles {
+        cover.extend(mates::mate_triangles(&sample, dn));
+        cover.par_sort_unstable();
+        cover.dedup();
+    }
     progress.finish();
     let cover_triangles = cover.len();
-    let triangles: Vec<[Point3; 3]> = cover.iter().map(|(t, _)| t.map(|i| points[i as usize])).collect();
+    let triangles: Vec<[Point3; 3]> = cover.iter().map(|t| t.map(|i| points[i as usize])).collect();
     drop(cover);
     lap("cover", &mut stages);
     if progress.is_cancelled() {
@@ -617,7 +629,10 @@ fn remove_fold_vertices(triangles: &mut Vec<[u32; 3]>, point_count: usize, folde
     let mut scratch = collapse::Scratch::default();
     let mut nb = Vec::new();
     let mut removed = 0;
-    for _ in 0..4 {
+    // Strict passes (no new fold anywhere), then relaxed ones (fewer folds around the vertex):
+    // each relaxed collapse lowers the number of folds, so they end.
+    for pass in 0..8 {
+        let strict = pass < 4;
         let bad: Vec<[u32; 3]> = mesh.live_triangles().map(|(_, t)| t).filter(|&t| folded(t)).collect();
         if bad.is_empty() {
             break;
@@ -630,7 +645,12 @@ fn remove_fold_vertices(triangles: &mut Vec<[u32; 3]>, point_count: usize, folde
             'vertex: for &u in &t {
                 mesh.neighbours(u, &mut nb);
                 for w in nb.clone() {
-                    if mesh.try_collapse_if(u, w, &mut scratch, |r| !folded(r)) {
+                    let done = if strict {
+                        mesh.try_collapse_if(u, w, &mut scratch, |r| !folded(r))
+                    } else {
+                        mesh.try_collapse_reducing(u, w, &mut scratch, folded)
+                    };
+                    if done {
                         removed += 1;
                         changed = true;
                         break 'vertex;
@@ -638,7 +658,7 @@ fn remove_fold_vertices(triangles: &mut Vec<[u32; 3]>, point_count: usize, folde
                 }
             }
         }
-        if !changed {
+        if !changed && !strict {
             break;
         }
     }
