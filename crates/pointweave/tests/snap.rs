@@ -147,3 +147,55 @@ fn clouds_that_do_not_fit_get_clear_errors() {
     let e = snap(&nan, None, &SnapParams::default(), &NoProgress).map(|r| r.topology).unwrap_err();
     assert!(e.to_string().contains("17"), "{e}");
 }
+
+/// Issue 9's degenerate clouds (disc height fields, so open: snapping must refuse them) and closed
+/// variants of them (a sphere with duplicates, at tiny and huge scales, with a UTM-like offset).
+#[test]
+fn degenerate_clouds_give_a_closed_mesh_or_a_named_error() {
+    let mut cases: Vec<(String, Vec<Point3>, &str)> = shapes::degenerate_clouds()
+        .into_iter()
+        .map(|(name, pts)| {
+            let expect = match name {
+                "all identical" => "identical",
+                "collinear" => "plane",
+                "NaN mixed in" => "point 7",
+                "10% exact duplicates" | "scale 1e-9" | "scale 1e9" | "UTM-like offset" | "two far-apart clusters" => {
+                    "--method holes"
+                }
+                _ => "too few",
+            };
+            (name.to_string(), pts, expect)
+        })
+        .collect();
+    let sphere = shapes::sphere(3000, 1.0, 12);
+    cases.push(("sphere, 10% duplicates".into(), shapes::with_duplicates(&sphere, 0.1, 3).points, "closed"));
+    cases.push(("sphere at 1e-9".into(), shapes::scaled(&sphere, 1e-9).points, "closed"));
+    cases.push(("sphere at 1e9".into(), shapes::scaled(&sphere, 1e9).points, "closed"));
+    cases.push((
+        "sphere at a UTM-like offset".into(),
+        shapes::translated(&sphere, Point3::new(5e5, 5e6, 100.0)).points,
+        "closed",
+    ));
+    for (name, pts, expect) in cases {
+        match snap(&pts, None, &SnapParams::default(), &NoProgress) {
+            Ok(r) => {
+                let t = &r.topology;
+                assert_eq!(expect, "closed", "{name}: got a mesh {t:?}");
+                assert!(t.closed && t.edge_manifold && t.vertex_manifold && t.consistently_oriented, "{name}: {t:?}");
+                assert_eq!(t.genus, Some(0.0), "{name}");
+                assert_eq!(r.mesh.vertices, pts, "{name}");
+                // Exact duplicates: never two vertices at one position.
+                let mut used: Vec<[u64; 3]> =
+                    r.mesh.triangles.iter().flatten().map(|&i| pts[i as usize].to_array().map(f64::to_bits)).collect();
+                used.sort_unstable();
+                used.dedup();
+                assert_eq!(used.len(), t.referenced_vertices, "{name}: a position used twice");
+                println!("{name}: ok, {} of {} points, {} triangles", r.points_used, pts.len(), t.faces);
+            }
+            Err(e) => {
+                assert!(e.to_string().contains(expect), "{name}: `{expect}` not in: {e}");
+                println!("{name}: {e}");
+            }
+        }
+    }
+}
