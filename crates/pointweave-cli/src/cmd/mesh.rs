@@ -106,6 +106,9 @@ pub struct MeshArgs {
     /// Neighbours per point for the snapping's normals and Delaunay cover (snap; 32).
     #[arg(long)]
     pub snap_k: Option<usize>,
+    /// Smooth-snap iterations at most while folded triangles remain (snap; 10).
+    #[arg(long)]
+    pub smooth_snap_iterations: Option<usize>,
     #[command(flatten)]
     pub common: CommonArgs,
 }
@@ -152,6 +155,9 @@ pub fn run(args: MeshArgs) -> anyhow::Result<()> {
     }
     if let Some(k) = args.snap_k {
         snap_params.k = k;
+    }
+    if let Some(t) = args.smooth_snap_iterations {
+        snap_params.smooth_snap_iterations = t;
     }
     let run_snap = || snap(positions, normals, &snap_params, &bar).map_err(|e| anyhow::anyhow!("{name}: {e}"));
     let outcome = timings.time("mesh", || -> anyhow::Result<Outcome> {

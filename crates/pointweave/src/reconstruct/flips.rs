@@ -11,7 +11,7 @@
 //! deterministic. A flip keeps every vertex, every boundary edge and the orientation, so the mesh
 //! stays a manifold with the same boundary loops and Euler characteristic.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 
 use crate::types::{TriMesh, Vector3};
 
@@ -31,7 +31,10 @@ pub fn flip_to_normals(mesh: &mut TriMesh, normals: &[Vector3]) -> usize {
         t.iter().map(|&i| n.dot(normals[i as usize])).fold(f64::INFINITY, f64::min)
     };
     let key = |a: u32, b: u32| (a.min(b), a.max(b));
-    let mut faces_of: HashMap<(u32, u32), Vec<usize>> = HashMap::with_capacity(mesh.triangles.len() * 3 / 2);
+    // The first two faces of every edge and its use count (an edge is flipped only with exactly
+    // two): no allocation per edge.
+    let mut faces_of: FxHashMap<(u32, u32), EdgeFaces> =
+        FxHashMap::with_capacity_and_hasher(mesh.triangles.len() * 3 / 2, Default::default());
     for (f, t) in mesh.triangles.iter().enumerate() {
         for k in 0..3 {
             faces_of.entry(key(t[k], t[(k + 1) % 3])).or_default().push(f);
@@ -41,7 +44,7 @@ pub fn flip_to_normals(mesh: &mut TriMesh, normals: &[Vector3]) -> usize {
     let mut stack: Vec<(u32, u32)> = {
         let mut bad: Vec<(u32, u32)> = faces_of
             .iter()
-            .filter(|(_, fs)| fs.len() == 2 && fs.iter().any(|&f| q[f] < FLIP_BELOW))
+            .filter(|(_, fs)| fs.len() == 2 && fs.faces().iter().any(|&f| q[f] < FLIP_BELOW))
             .map(|(&e, _)| e)
             .collect();
         bad.sort_unstable_by(|a, b| b.cmp(a));
@@ -59,7 +62,7 @@ pub fn flip_to_normals(mesh: &mut TriMesh, normals: &[Vector3]) -> usize {
         if fs.len() != 2 {
             continue;
         }
-        let (f1, f2) = (fs[0], fs[1]);
+        let (f1, f2) = (fs.faces()[0], fs.faces()[1]);
         let before = q[f1].min(q[f2]);
         if before >= FLIP_BELOW {
             continue;
@@ -81,14 +84,13 @@ pub fn flip_to_normals(mesh: &mut TriMesh, normals: &[Vector3]) -> usize {
         }
         // Apply: replace edge (a, b) by (c, d) and update the faces of the outer edges.
         faces_of.remove(&e);
-        faces_of.insert(key(c, d), vec![f1, f2]);
+        let mut new_edge = EdgeFaces::default();
+        new_edge.push(f1);
+        new_edge.push(f2);
+        faces_of.insert(key(c, d), new_edge);
         for (edge, from, to) in [((a, d), f2, f1), ((b, c), f1, f2)] {
             if let Some(list) = faces_of.get_mut(&key(edge.0, edge.1)) {
-                for f in list.iter_mut() {
-                    if *f == from {
-                        *f = to;
-                    }
-                }
+                list.replace(from, to);
             }
         }
         mesh.triangles[f1] = n1;
@@ -101,6 +103,39 @@ pub fn flip_to_normals(mesh: &mut TriMesh, normals: &[Vector3]) -> usize {
         }
     }
     flips
+}
+
+/// The first two faces of an edge and how many faces use it.
+#[derive(Clone, Copy, Debug, Default)]
+struct EdgeFaces {
+    first: [usize; 2],
+    count: usize,
+}
+
+impl EdgeFaces {
+    fn push(&mut self, f: usize) {
+        if self.count < 2 {
+            self.first[self.count] = f;
+        }
+        self.count += 1;
+    }
+
+    fn len(&self) -> usize {
+        self.count
+    }
+
+    fn faces(&self) -> &[usize] {
+        &self.first[..self.count.min(2)]
+    }
+
+    fn replace(&mut self, from: usize, to: usize) {
+        let n = self.count.min(2);
+        for f in &mut self.first[..n] {
+            if *f == from {
+                *f = to;
+            }
+        }
+    }
 }
 
 #[cfg(test)]
