@@ -341,7 +341,8 @@ pub fn snap(
     let cover = Cover { triangles: &triangles, count: cover_triangles, spacing, insert };
     let mut last_leak = None;
     for (attempt, &(h, closing)) in attempts.iter().enumerate() {
-        match snap_at(points, &sample, &cover, h, closing, params, progress, &mut stages) {
+        let last = attempt + 1 == attempts.len();
+        match snap_at(points, &sample, &cover, (h, closing, last), params, progress, &mut stages) {
             Err(leak @ SnapError::Holes { .. }) => last_leak = Some(leak),
             Ok(mut r) => {
                 r.leak_retries = attempt;
@@ -369,8 +370,7 @@ fn snap_at(
     points: &[Point3],
     sample: &SurfaceSample,
     cover: &Cover<'_>,
-    h: f64,
-    closing: bool,
+    (h, closing, last): (f64, bool, bool),
     params: &SnapParams,
     progress: &dyn Progress,
     stages: &mut Vec<(&'static str, f64)>,
@@ -424,6 +424,14 @@ fn snap_at(
     progress.start("surface tracing", 0);
     let traced = trace_components(&black, &sorted);
     progress.finish();
+    // A quick leak test before the costly part, when another attempt follows: an outer surface
+    // that also wraps the inner side of the shell has, behind most faces, a traced face looking
+    // the other way within a few voxels. (The last attempt decides by the points reached from
+    // both sides, which names them.)
+    if !last && back_to_back_share(&traced) > EARLY_LEAK_SHARE {
+        lap("tracing", stages);
+        return Err(SnapError::Holes { double_sided: 0, used: 0, example: 0 });
+    }
     let tracer_bytes = black.capacity() * 9 + traced.visited.capacity() * 10 + sorted.capacity() * 8;
     let black_voxels = black.len();
     drop(black);
@@ -554,6 +562,37 @@ fn check_params(p: &SnapParams) -> Result<(), SnapError> {
         return bad(format!("leak share {} must be in [0, 1]", p.leak_share));
     }
     Ok(())
+}
+
+/// Share of traced faces with a traced face looking the other way at most [`BACK_DEPTH`] voxels
+/// behind them above which an attempt that is not the last is taken as leaking. Measured: closed
+/// clouds 0.001–0.15, small models with thin parts (eight, double-torus-example, elk) 0.37–0.43,
+/// leaking grids 0.71–0.79.
+const EARLY_LEAK_SHARE: f64 = 0.6;
+/// How far behind a face the early leak test looks, in voxels (the shell is 1–3 voxels thick).
+const BACK_DEPTH: usize = 4;
+
+/// The share of traced faces `(b, d)` with a traced face `(b − t·d, −d)`, `t < BACK_DEPTH`.
+fn back_to_back_share(traced: &Traced) -> f64 {
+    if traced.faces.is_empty() {
+        return 0.0;
+    }
+    let hits = traced
+        .faces
+        .par_iter()
+        .filter(|&&(b, d)| {
+            let back = grid::opposite(d);
+            let mut cell = b;
+            for _ in 0..BACK_DEPTH {
+                if traced.visited.get(&cell).is_some_and(|bits| bits & (1 << back) != 0) {
+                    return true;
+                }
+                cell = grid::step(cell, back);
+            }
+            false
+        })
+        .count();
+    hits as f64 / traced.faces.len() as f64
 }
 
 /// The traced outer surfaces.
