@@ -46,6 +46,16 @@ fn laz_without_laszip_items_is_an_error_not_a_crash() {
     assert!(err.contains("laz-no-laszip-items.laz") && err.contains("corrupt"), "{err}");
 }
 
+/// read_laz: a 501-byte LAZ file whose point record claims a huge length made the decoder
+/// allocate 4.3 GB for one chunk (an OOM abort); chunks are now capped at 16 MiB of records, and
+/// the file is an error that names it, without a large allocation.
+#[test]
+fn laz_with_a_huge_record_length_is_an_error_not_an_oom() {
+    let path = asset("laz-huge-record-length.laz");
+    let err = pointweave::io::read(&path).unwrap_err().to_string();
+    assert!(err.contains("laz-huge-record-length.laz"), "{err}");
+}
+
 /// boundary_loops: a chain through coincident points panicked in graph::double_sweep_path (no
 /// neighbour with a strictly smaller distance across a zero-length edge); the path now follows
 /// Dijkstra's predecessors.

@@ -46,6 +46,8 @@ use crate::types::{Point3, PointCloud};
 
 /// Points decoded per chunk.
 const CHUNK: u64 = 1 << 16;
+/// Most bytes of point records decoded at once (16 MiB).
+const CHUNK_BYTES: u64 = 1 << 24;
 
 fn malformed(path: &Path, location: impl Into<String>, error: impl std::fmt::Display) -> IoError {
     IoError::malformed(path, location, error.to_string())
@@ -248,8 +250,12 @@ fn decode(path: &Path, file: std::fs::File, layout: &RawLayout) -> Result<Datase
     let mut positions = Vec::with_capacity(capacity.min(1 << 24));
     let mut colors16: Vec<[u16; 3]> = Vec::new();
     let mut done = 0u64;
+    // The decoder allocates a chunk's records before it reads them: keep that below
+    // CHUNK_BYTES whatever record length the header claims (up to 65,535 bytes).
+    let record = layout.record_len.max(u64::from(format.len())).max(1);
+    let per_chunk = CHUNK.min((CHUNK_BYTES / record).max(1));
     while done < total {
-        let want = CHUNK.min(total - done);
+        let want = per_chunk.min(total - done);
         let chunk = reader.read_points(want).map_err(|e| {
             malformed(path, format!("points {done}..{} (chunk starting at point {done})", done + want), e)
         })?;
