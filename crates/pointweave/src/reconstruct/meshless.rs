@@ -490,13 +490,13 @@ fn own_positions(points: &[Point3], outer: &[u32]) -> Vec<[f64; 2]> {
 /// The triangles whose normal `(b − a) × (c − a)` has a non-positive dot product with the sum of
 /// their vertices' normals.
 pub(crate) fn flipped_against(mesh: &TriMesh, normals: &[Vector3]) -> usize {
-    mesh.triangles
-        .iter()
-        .filter(|t| {
-            let [a, b, c] = t.map(|i| mesh.vertices[i as usize]);
-            let n = (b - a).cross(c - a);
-            let m: Vector3 = t.iter().map(|&i| normals[i as usize]).sum();
-            n.dot(m) <= 0.0
-        })
-        .count()
+    mesh.triangles.iter().filter(|&&t| is_flipped(&mesh.vertices, normals, t)).count()
+}
+
+/// Whether triangle `t` of `points` points against the sum of its vertices' `normals`
+/// (degenerate triangles count as flipped).
+pub(crate) fn is_flipped(points: &[Point3], normals: &[Vector3], t: [u32; 3]) -> bool {
+    let [a, b, c] = t.map(|i| points[i as usize]);
+    let m: Vector3 = t.iter().map(|&i| normals[i as usize]).sum();
+    (b - a).cross(c - a).dot(m) <= 0.0
 }

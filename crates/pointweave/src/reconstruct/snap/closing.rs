@@ -33,12 +33,8 @@ pub(crate) fn close(sorted: &[u64]) -> Vec<u64> {
             .filter(|&k| member.contains(&step(k, 2 * axis)) && member.contains(&step(k, 2 * axis + 1)))
             .collect();
     }
-    // Erosion never removes an original voxel whose box was filled by the dilation; keep the
-    // originals in any case so that the closing only ever adds.
-    let mut out: Vec<u64> = set.into_iter().chain(sorted.iter().copied()).collect();
-    out.par_sort_unstable();
-    out.dedup();
-    out
+    // A closing by a box that contains its centre is extensive: every original voxel is kept.
+    set
 }
 
 #[cfg(test)]
@@ -63,5 +59,6 @@ mod tests {
         // Nothing grew above or below the sheet, nor past its rim.
         assert!(closed.iter().all(|&k| super::super::grid::unpack(k)[2] == 10));
         assert_eq!(closed.len(), 400);
+        assert!(keys.iter().all(|k| set.contains(k)), "the closing keeps every original voxel");
     }
 }

@@ -28,18 +28,8 @@ pub(crate) fn mate_triangles(sample: &SurfaceSample, d: &DelaunayNeighbourhoods)
                 (v.dot(f.tangent1), v.dot(f.tangent2))
             };
             let knn = sample.neighbourhoods.of(i);
-            let star = d.of(i);
-            let m = star.len();
-            let pairs = if d.collinear[i] {
-                0
-            } else if d.open[i] {
-                m.saturating_sub(1)
-            } else {
-                m
-            };
-            let mut out = Vec::with_capacity(pairs);
-            for e in 0..pairs {
-                let (a, b) = (star[e], star[(e + 1) % m]);
+            let mut out = Vec::new();
+            for [_, a, b] in d.fan(i) {
                 let (pa, pb) = (proj(a), proj(b));
                 // Side of i (the origin) relative to the line a→b.
                 let side = |q: (f64, f64)| (pb.0 - pa.0) * (q.1 - pa.1) - (pb.1 - pa.1) * (q.0 - pa.0);

@@ -68,7 +68,7 @@ use crate::surface::SurfaceSample;
 use crate::types::{Aabb, Point3, TriMesh, Vector3};
 
 use super::flips::flip_to_normals;
-use super::meshless::flipped_against;
+use super::meshless::{flipped_against, is_flipped};
 
 /// The voxel edge length.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -343,8 +343,9 @@ pub fn snap(
     for (attempt, &(h, closing)) in attempts.iter().enumerate() {
         let last = attempt + 1 == attempts.len();
         match snap_at(points, &sample, &cover, (h, closing, last), params, progress, &mut stages) {
+            Ok(None) => {}
             Err(leak @ SnapError::Holes { .. }) => last_leak = Some(leak),
-            Ok(mut r) => {
+            Ok(Some(mut r)) => {
                 r.leak_retries = attempt;
                 r.gaps_closed = closing;
                 return Ok(r);
@@ -364,7 +365,8 @@ struct Cover<'a> {
     insert: bool,
 }
 
-/// Steps 2–5 at voxel size `h`, with or without the closing; a leak is `Err(Holes)`.
+/// Steps 2–5 at voxel size `h`, with or without the closing. A leak is `Err(Holes)`, or `Ok(None)`
+/// when the quick test after tracing sees it on an attempt that is not the `last`.
 #[allow(clippy::too_many_arguments)]
 fn snap_at(
     points: &[Point3],
@@ -374,7 +376,7 @@ fn snap_at(
     params: &SnapParams,
     progress: &dyn Progress,
     stages: &mut Vec<(&'static str, f64)>,
-) -> Result<SnapResult, SnapError> {
+) -> Result<Option<SnapResult>, SnapError> {
     let (triangles, cover_triangles, spacing) = (cover.triangles, cover.count, cover.spacing);
     let mut clock = Instant::now();
     let mut lap = |name: &'static str, stages: &mut Vec<(&'static str, f64)>| {
@@ -430,7 +432,7 @@ fn snap_at(
     // both sides, which names them.)
     if !last && back_to_back_share(&traced) > EARLY_LEAK_SHARE {
         lap("tracing", stages);
-        return Err(SnapError::Holes { double_sided: 0, used: 0, example: 0 });
+        return Ok(None);
     }
     let tracer_bytes = black.capacity() * 9 + traced.visited.capacity() * 10 + sorted.capacity() * 8;
     let black_voxels = black.len();
@@ -464,7 +466,7 @@ fn snap_at(
     lap("grid mesh", stages);
 
     let grid_mesh = GridMesh { quads, quad_dir, vertex_surface, surfaces: traced.surfaces };
-    let context = Context { points, sample, grid_mesh: &grid_mesh, point_count: points.len() };
+    let context = Context { points, sample, grid_mesh: &grid_mesh, point_count: points.len(), cover_triangles };
     progress.start("snapping", 0);
     let mut positions = grid_positions;
     let mut best = context.snap_once(&positions, params.edge_flips, params.leak_share)?;
@@ -499,18 +501,14 @@ fn snap_at(
     if folds_after_insert > 0 && inserted > 0 {
         // Splits near creases can fold: remove a vertex of every such triangle again.
         let nm = &best.normals;
-        let folded = |t: [u32; 3]| {
-            let [a, b, c] = t.map(|i| points[i as usize]);
-            let m: Vector3 = t.iter().map(|&i| nm[i as usize]).sum();
-            (b - a).cross(c - a).dot(m) <= 0.0
-        };
+        let folded = |t: [u32; 3]| is_flipped(points, nm, t);
         best.vertices_removed += remove_fold_vertices(&mut mesh.triangles, points.len(), &folded);
         folds_after_insert = flipped_against(&mesh, &best.normals);
     }
     stages.push(("insertion", clock_insert.elapsed().as_secs_f64()));
     let topology = topology_report(&mesh)?;
     lap("check", stages);
-    Ok(SnapResult {
+    Ok(Some(SnapResult {
         spacing,
         voxel_size: h,
         cover_triangles,
@@ -538,7 +536,7 @@ fn snap_at(
         topology,
         mesh,
         stage_seconds: stages.clone(),
-    })
+    }))
 }
 
 fn check_params(p: &SnapParams) -> Result<(), SnapError> {
@@ -670,8 +668,11 @@ fn remove_fold_vertices(triangles: &mut Vec<[u32; 3]>, point_count: usize, folde
     let mut removed = 0;
     // Strict passes (no new fold anywhere), then relaxed ones (fewer folds around the vertex):
     // each relaxed collapse lowers the number of folds, so they end.
+    let mut strict = true;
     for pass in 0..8 {
-        let strict = pass < 4;
+        if pass == 4 {
+            strict = false;
+        }
         let bad: Vec<[u32; 3]> = mesh.live_triangles().map(|(_, t)| t).filter(|&t| folded(t)).collect();
         if bad.is_empty() {
             break;
@@ -697,8 +698,11 @@ fn remove_fold_vertices(triangles: &mut Vec<[u32; 3]>, point_count: usize, folde
                 }
             }
         }
-        if !changed && !strict {
-            break;
+        if !changed {
+            if !strict {
+                break;
+            }
+            strict = false; // nothing more to gain without new folds: go on relaxed
         }
     }
     *triangles = mesh.live_triangles().map(|(_, t)| t).collect();
@@ -723,6 +727,8 @@ struct Context<'a> {
     sample: &'a SurfaceSample,
     grid_mesh: &'a GridMesh,
     point_count: usize,
+    /// Triangles of the cover, for the error when no surface is left.
+    cover_triangles: usize,
 }
 
 /// One snapping of the grid mesh.
@@ -770,7 +776,7 @@ impl Context<'_> {
         let kept: Vec<bool> = per_surface.iter().map(|&c| c >= 4).collect();
         let surfaces_kept = kept.iter().filter(|&&k| k).count();
         if surfaces_kept == 0 {
-            return Err(SnapError::NoSurface { cover_triangles: 0 });
+            return Err(SnapError::NoSurface { cover_triangles: self.cover_triangles });
         }
         // Points reached from both sides: the outward grid normals of their grid vertices cancel.
         let mut normal_sum = vec![Vector3::ZERO; positions.len()];
@@ -851,11 +857,7 @@ impl Context<'_> {
         let mut tmp = TriMesh { vertices: pts.to_vec(), triangles: out };
         let folds_initial = flipped_against(&tmp, &normals);
         let edge_flips = if flips && folds_initial > 0 { flip_to_normals(&mut tmp, &normals) } else { 0 };
-        let folded = |t: [u32; 3]| {
-            let [a, b, c] = t.map(|i| pts[i as usize]);
-            let m: Vector3 = t.iter().map(|&i| normals[i as usize]).sum();
-            (b - a).cross(c - a).dot(m) <= 0.0
-        };
+        let folded = |t: [u32; 3]| is_flipped(pts, &normals, t);
         let vertices_removed = remove_fold_vertices(&mut tmp.triangles, self.point_count, &folded);
         let fold_points: Vec<u32> =
             tmp.triangles.iter().filter(|&&t| folded(t)).flat_map(|t| t.iter().copied()).collect();
