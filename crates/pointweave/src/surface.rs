@@ -105,6 +105,33 @@ impl SurfaceSample {
         })
     }
 
+    /// The sample restricted to the points `keep` (ascending input indices): their own normals and
+    /// frames (and `normals_given`), with the `k` nearest neighbours recomputed among them. Point
+    /// `i` of the result is point `keep[i]` of `self`. The boundary stage runs on the distinct
+    /// positions this way when a cloud has exact duplicates.
+    ///
+    /// # Errors
+    /// [`NormalsError::TooFewPoints`] when `keep` has no more than `k` points.
+    pub fn restricted(&self, keep: &[u32], progress: &dyn Progress) -> Result<Self, NormalsError> {
+        let start = Instant::now();
+        if keep.len() <= self.k {
+            return Err(NormalsError::TooFewPoints { points: keep.len(), k: self.k });
+        }
+        let points: Vec<Point3> = keep.iter().map(|&i| self.points()[i as usize]).collect();
+        let tree = KdTree::new(&points)?;
+        let neighbourhoods = crate::neighbourhood::compute(&tree, Neighbourhood::Knn { k: self.k }, progress)?;
+        Ok(SurfaceSample {
+            tree,
+            neighbourhoods,
+            normals: keep.iter().map(|&i| self.normals[i as usize]).collect(),
+            frames: keep.iter().map(|&i| self.frames[i as usize]).collect(),
+            normals_given: self.normals_given,
+            k: self.k,
+            seconds: start.elapsed().as_secs_f64(),
+            delaunay: OnceLock::new(),
+        })
+    }
+
     /// The points.
     pub fn points(&self) -> &[Point3] {
         self.tree.points()

@@ -198,6 +198,51 @@ fn loops_do_not_depend_on_the_input_order() {
     assert_eq!(sets(&a, &|i| i), sets(&b, &|i| perm[i as usize] as u32));
 }
 
+/// Exact duplicates (10% of the points copied, the copies spread through the input) give the
+/// same loops, as sets of positions, as the cloud without them; every copy of a loop vertex is a
+/// boundary point. Found by scripts/robustness.py: on a uniformly random disc the copies used to
+/// split the boundary graph into one open chain.
+#[test]
+fn exact_duplicates_give_the_loops_of_the_distinct_points() {
+    let s = shapes::disc_with_holes(20_000, &holes(4), 5);
+    let params = BoundaryParams::default();
+    let a = boundary_loops(&s.points, None, &params, &NoProgress).unwrap();
+    let mut rng = pointweave_testkit::Rng::new(11);
+    let mut with_copies = s.points.clone();
+    for _ in 0..s.points.len() / 10 {
+        let p = s.points[rng.below(s.points.len())];
+        let at = rng.below(with_copies.len() + 1);
+        with_copies.insert(at, p);
+    }
+    let b = boundary_loops(&with_copies, None, &params, &NoProgress).unwrap();
+    let key = |p: Point3| p.to_array().map(f64::to_bits);
+    let sets = |r: &BoundaryResult, pts: &[Point3]| {
+        let mut v: Vec<Vec<[u64; 3]>> = r
+            .loops
+            .iter()
+            .map(|l| {
+                assert!(l.closed, "an open chain of {} points", l.indices.len());
+                let mut x: Vec<[u64; 3]> = l.indices.iter().map(|&i| key(pts[i as usize])).collect();
+                x.sort_unstable();
+                let before = x.len();
+                x.dedup();
+                assert_eq!(x.len(), before, "a loop visits a position twice");
+                x
+            })
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(b.loops.len(), 5);
+    assert_eq!(sets(&a, &s.points), sets(&b, &with_copies));
+    let on_loops: std::collections::HashSet<[u64; 3]> =
+        b.loops.iter().flat_map(|l| l.indices.iter().map(|&i| key(with_copies[i as usize]))).collect();
+    let expected: Vec<u32> =
+        (0..with_copies.len() as u32).filter(|&i| on_loops.contains(&key(with_copies[i as usize]))).collect();
+    assert_eq!(b.boundary_points, expected);
+    assert!(b.stage_seconds.iter().any(|(name, _)| *name == "duplicates"));
+}
+
 /// A closed cloud has no boundary loops.
 #[test]
 fn closed_sphere_has_no_loops() {

@@ -15,6 +15,12 @@
 //! 4. **Classification** ([`classify`]): orientation (surface on the left), outer or hole, and
 //!    simplicity; each loop gets a [`BoundaryLoop::confidence`] built from its diagnostics.
 //!
+//! **Exact duplicates** (the same position more than once, common in merged scans) run as one
+//! point: the stage works on the distinct positions (neighbours recomputed among them, normals
+//! kept), a loop visits a position once, by its first copy, and `boundary_points` / `detected`
+//! list every copy. Left in, a copy at distance 0 empties the opening-angle test of its twin and
+//! splits the boundary graph (a disc with 10% duplicates gave one open chain instead of a loop).
+//!
 //! Indices in the result refer to the input points. The result does not depend on the thread
 //! count; under a permutation of the input the loops are the same as cyclic sets (ties between
 //! exactly equal distances are broken by index, which can change them).
@@ -29,11 +35,12 @@ pub use detect::{hole_radius_bound, Criterion};
 pub use loops::{LoopMethod, LoopParams};
 
 use crate::local_delaunay::LocalDelaunayError;
+use crate::mesh::{weld_map, WeldRule};
 use crate::neighbourhood::Neighbourhoods;
 use crate::normals::NormalsError;
 use crate::progress::Progress;
 use crate::surface::SurfaceSample;
-use crate::types::{Point3, Vector3};
+use crate::types::{Point3, TriMesh, Vector3};
 
 /// Options of [`boundary_loops`].
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -227,6 +234,37 @@ pub fn boundary_loops(
 /// # Errors
 /// As [`boundary_loops`] (bad parameters, too few points).
 pub fn boundary_loops_on(sample: &SurfaceSample, params: &BoundaryParams) -> Result<BoundaryResult, BoundaryError> {
+    resolve(sample.points(), &BoundaryParams { k: Some(sample.k), ..*params })?;
+    // Exact duplicates: the stage runs on the distinct positions (module docs).
+    let cloud = TriMesh { vertices: sample.points().to_vec(), triangles: Vec::new() };
+    let (new_index, kept) = weld_map(&cloud, WeldRule::Exact);
+    if kept.len() == new_index.len() {
+        return boundary_loops_distinct(sample, params);
+    }
+    let clock = Instant::now();
+    let distinct = sample.restricted(&kept, &crate::progress::NoProgress)?;
+    let mut r = boundary_loops_distinct(&distinct, params)?;
+    r.stage_seconds.insert(1, ("duplicates", clock.elapsed().as_secs_f64()));
+    // Loops visit each position once, by its first copy; the point lists name every copy.
+    for l in &mut r.loops {
+        for i in &mut l.indices {
+            *i = kept[*i as usize];
+        }
+    }
+    let every_copy = |ids: &[u32]| -> Vec<u32> {
+        let mut flagged = vec![false; kept.len()];
+        for &i in ids {
+            flagged[i as usize] = true;
+        }
+        (0..new_index.len() as u32).filter(|&i| flagged[new_index[i as usize] as usize]).collect()
+    };
+    r.boundary_points = every_copy(&r.boundary_points);
+    r.detected = every_copy(&r.detected);
+    Ok(r)
+}
+
+/// [`boundary_loops_on`] on a sample without exact duplicates.
+fn boundary_loops_distinct(sample: &SurfaceSample, params: &BoundaryParams) -> Result<BoundaryResult, BoundaryError> {
     let points = sample.points();
     let (k, gamma) = resolve(points, &BoundaryParams { k: Some(sample.k), ..*params })?;
     let mut stage_seconds = vec![("normals", sample.seconds)];

@@ -58,6 +58,7 @@ mod weld;
 pub use orient::{orient_consistently, Reoriented};
 pub use report::{topology_report, topology_report_welded, TopologyReport};
 pub use topology::{EdgeUse, FaceAdjacency, MeshTopology};
+pub(crate) use weld::weld_map;
 pub use weld::{weld_duplicates, WeldRule, Welded};
 
 use crate::types::TriMesh;
