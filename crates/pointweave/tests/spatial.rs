@@ -295,6 +295,27 @@ fn average_spacing_of_a_regular_grid_is_the_step() {
     assert!(neighbourhood::average_spacing(&KdTree::new(&identical).unwrap()).is_err());
 }
 
+/// A position with many copies (the reference polyline square_ref.ply of the synthetic data
+/// holds 100,000 copies of the origin): the spacing still follows its definition, checked
+/// against a brute-force scan, and every copy counts once. Found by scripts/robustness.py:
+/// asking again for every copy, with k growing past the copy count, was quadratic (hours).
+#[test]
+fn average_spacing_with_a_heavily_duplicated_position_matches_brute_force() {
+    let mut points: Vec<Point3> = uniform(300, SEED_UNIFORM);
+    points.extend(std::iter::repeat_n(Point3::new(0.5, 0.5, 0.5), 20_000));
+    points.extend_from_within(..30);
+    let s = neighbourhood::average_spacing(&KdTree::new(&points).unwrap()).unwrap();
+    let distinct: Vec<Point3> = {
+        let mut d = points.clone();
+        d.sort_by(|a, b| a.to_array().partial_cmp(&b.to_array()).unwrap());
+        d.dedup();
+        d
+    };
+    let nearest = |p: Point3| distinct.iter().map(|q| q.distance(p)).filter(|&d| d > 0.0).fold(f64::INFINITY, f64::min);
+    let want = points.iter().map(|&p| nearest(p)).sum::<f64>() / points.len() as f64;
+    assert!((s - want).abs() <= 1e-12 * want, "spacing {s}, brute force {want}");
+}
+
 #[test]
 fn validate_reports_each_broken_invariant() {
     let points = uniform(200, SEED_UNIFORM);

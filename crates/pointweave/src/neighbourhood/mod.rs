@@ -426,12 +426,32 @@ struct Chunk {
 pub fn average_spacing(index: &dyn SpatialIndex) -> Result<f64, NeighbourhoodError> {
     let points = index.points();
     let order = morton::order(points);
+    // One query per distinct position, by its first copy in Morton order: the copies of a
+    // position share its answer, and a position with m copies needs a query of k > m, so asking
+    // for every copy would be quadratic (100,000 copies of the origin took hours).
+    let mut first: rustc_hash::FxHashMap<[u64; 3], u32> = rustc_hash::FxHashMap::default();
+    let representative: Vec<u32> = order
+        .iter()
+        .enumerate()
+        .map(|(rank, &i)| *first.entry(points[i as usize].to_array().map(|c| (c + 0.0).to_bits())).or_insert(rank as u32))
+        .collect();
+    let copies = {
+        let mut c = vec![0u32; order.len()];
+        for &r in &representative {
+            c[r as usize] += 1;
+        }
+        c
+    };
     let by_rank: Vec<Option<f64>> = order
         .par_iter()
+        .enumerate()
         .with_min_len(CHUNK)
-        .map_init(Vec::new, |nb, &i| {
+        .map_init(Vec::new, |nb, (rank, &i)| {
+            if representative[rank] != rank as u32 {
+                return None; // filled in from the representative below
+            }
             // A few neighbours suffice unless the point has many exact duplicates.
-            let mut k = 4usize;
+            let mut k = 4usize.max(copies[rank] as usize + 3);
             loop {
                 index.knn(points[i as usize], k, f64::INFINITY, Some(i), nb);
                 if let Some(d) = nb.iter().find(|x| x.distance_squared > 0.0) {
@@ -444,6 +464,7 @@ pub fn average_spacing(index: &dyn SpatialIndex) -> Result<f64, NeighbourhoodErr
             }
         })
         .collect();
+    let by_rank: Vec<Option<f64>> = representative.iter().map(|&r| by_rank[r as usize]).collect();
     let mut nearest = vec![None; points.len()];
     for (&i, d) in order.iter().zip(by_rank) {
         nearest[i as usize] = d;
