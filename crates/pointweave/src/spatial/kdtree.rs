@@ -15,8 +15,9 @@
 //! order, so it never exceeds the distance of a point inside the box, even after rounding.
 //!
 //! Failure modes: none for finite input. A node whose points are all identical (a degenerate
-//! box) becomes a leaf however many points it holds, so queries among many exact duplicates scan
-//! them linearly — unavoidable, since they all tie.
+//! box) becomes a leaf however many points it holds, its points in index order: a kNN query
+//! takes the copies it needs from the front and stops (O(k), however many copies), while a ball
+//! query around them returns, and so scans, them all.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -217,12 +218,13 @@ impl KdTree {
                 }
                 return;
             }
-            for j in start..end {
-                let d2 = (self.leaf_points[j] - q).length_squared();
-                if d2 <= best.bound() {
-                    let index = self.ids[j];
-                    if index != exclude {
-                        best.push(d2, index);
+            // Only a leaf of identical points is this large. Its points are in index order, so
+            // once one copy fails to make the list no later copy can: O(k), not O(copies).
+            let d2 = (self.leaf_points[start] - q).length_squared();
+            if d2 <= best.bound() {
+                for &index in &self.ids[start..end] {
+                    if index != exclude && !best.push(d2, index) {
+                        break;
                     }
                 }
             }
@@ -301,8 +303,8 @@ trait Candidates {
     /// The squared distance a new candidate may not exceed: the limit while the list is not
     /// full, then the k-th distance.
     fn bound(&self) -> f64;
-    /// Offers a candidate with `d2 <= bound()`.
-    fn push(&mut self, d2: f64, index: u32);
+    /// Offers a candidate with `d2 <= bound()`; returns whether it was kept.
+    fn push(&mut self, d2: f64, index: u32) -> bool;
 }
 
 /// The best `k` candidates in a fixed array (small `k`). While fewer than `k` candidates have
@@ -340,7 +342,7 @@ impl Candidates for SortedBest {
     }
 
     #[inline(always)]
-    fn push(&mut self, d2: f64, index: u32) {
+    fn push(&mut self, d2: f64, index: u32) -> bool {
         let k = self.k;
         if self.len < k {
             self.list[self.len] = Neighbour { index, distance_squared: d2 };
@@ -350,12 +352,12 @@ impl Candidates for SortedBest {
                 list.sort_unstable_by(Neighbour::cmp_key);
                 self.bound = list[k - 1].distance_squared;
             }
-            return;
+            return true;
         }
         let list = &mut self.list[..k];
         let last = list[k - 1];
         if !precedes(d2, index, last.distance_squared, last.index) {
-            return;
+            return false;
         }
         // Shift larger entries up one slot, then drop the candidate into the gap.
         let mut pos = k - 1;
@@ -365,6 +367,7 @@ impl Candidates for SortedBest {
         }
         list[pos] = Neighbour { index, distance_squared: d2 };
         self.bound = list[k - 1].distance_squared;
+        true
     }
 }
 
@@ -403,11 +406,11 @@ impl Candidates for HeapBest {
     }
 
     #[inline]
-    fn push(&mut self, d2: f64, index: u32) {
+    fn push(&mut self, d2: f64, index: u32) -> bool {
         if self.heap.len() == self.k {
             let worst = *self.heap.peek().expect("k >= 1");
             if !precedes(d2, index, worst.0, worst.1) {
-                return;
+                return false;
             }
             self.heap.pop();
         }
@@ -415,6 +418,7 @@ impl Candidates for HeapBest {
         if self.heap.len() == self.k {
             self.bound = self.heap.peek().expect("k >= 1").0;
         }
+        true
     }
 }
 
@@ -427,7 +431,13 @@ fn bounds(entries: &[(Point3, u32)]) -> (Point3, Point3) {
 /// Splits `entries` (non-empty) at the median of the widest axis, or returns `None` for a leaf.
 fn split(entries: &mut [(Point3, u32)], min: Point3, max: Point3) -> Option<usize> {
     let extent = max - min;
-    if entries.len() <= BUCKET || extent.max_element() <= 0.0 {
+    if entries.len() <= BUCKET {
+        return None;
+    }
+    if extent.max_element() <= 0.0 {
+        // A leaf of identical points, in index order: kNN queries stop at the first copy that
+        // does not make the list (`KdTree::knn_descend`).
+        entries.sort_unstable_by_key(|e| e.1);
         return None;
     }
     let axis = if extent.x >= extent.y && extent.x >= extent.z {
@@ -571,6 +581,28 @@ mod tests {
                 .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
             let got = tree.nearest_where(query, reach, accept).map(|n| (n.index, n.distance_squared));
             assert_eq!(got, expected, "query {q} reach {reach} modulus {modulus}");
+        }
+    }
+
+    #[test]
+    fn knn_among_many_copies_matches_brute_force() {
+        // 3000 copies of one position spread through 700 other points: the copies' leaf is
+        // cut short at the first rejected copy; the answers are still brute force's.
+        let mut pts = lcg_points(700, 5);
+        for i in 0..3000 {
+            pts.insert((i * 7) % (pts.len() + 1), Point3::splat(0.5));
+        }
+        let tree = KdTree::new(&pts).unwrap();
+        let bf = BruteForce::new(&pts).unwrap();
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for i in (0..pts.len()).step_by(37) {
+            for k in [1usize, 8, 40, 3500] {
+                for q in [pts[i], Point3::splat(0.5001)] {
+                    tree.knn(q, k, f64::INFINITY, Some(i as u32), &mut a);
+                    bf.knn(q, k, f64::INFINITY, Some(i as u32), &mut b);
+                    assert_eq!(a, b, "query {i}, k = {k}");
+                }
+            }
         }
     }
 
