@@ -60,6 +60,8 @@ impl Format {
         ("txt", Format::Xyz),
         ("csv", Format::Xyz),
         ("pts", Format::Xyz),
+        // CGAL's points with normals: `x y z nx ny nz` lines, the XYZ layout.
+        ("pwn", Format::Xyz),
         ("pcd", Format::Pcd),
         ("las", Format::Las),
         ("laz", Format::Laz),
@@ -208,7 +210,11 @@ pub enum IoError {
         source: std::io::Error,
     },
     /// The extension names no known format.
-    #[error("{}: unknown file format `.{extension}` (known: ply, obj, off, stl, xyz/txt/csv/pts, pcd, las, laz)", path.display())]
+    #[error(
+        "{}: {} (known: ply, obj, off, stl, xyz/txt/csv/pts/pwn, pcd, las, laz)",
+        path.display(),
+        if extension.is_empty() { "no file extension to tell the format".to_string() } else { format!("unknown file format `.{extension}`") }
+    )]
     UnknownFormat {
         /// The file.
         path: PathBuf,
@@ -324,6 +330,16 @@ pub(crate) fn non_finite_vertex(
 mod tests {
     use super::*;
     use crate::types::Point3;
+
+    #[test]
+    fn formats_come_from_the_extension_and_a_missing_one_is_named() {
+        assert_eq!(Format::from_path(Path::new("a/oni.PWN")).unwrap(), Format::Xyz);
+        assert_eq!(Format::from_path(Path::new("scan.laz")).unwrap(), Format::Laz);
+        let none = Format::from_path(Path::new("data/SOURCE")).unwrap_err().to_string();
+        assert!(none.starts_with("data/SOURCE: no file extension to tell the format (known: ply"), "{none}");
+        let odd = Format::from_path(Path::new("x.inr")).unwrap_err().to_string();
+        assert!(odd.contains("unknown file format `.inr`"), "{odd}");
+    }
 
     #[test]
     fn dataset_validate_names_the_first_problem() {
