@@ -5,7 +5,9 @@
                           [--jobs 1] [--synthetic] [--commands info,mesh,...] INPUT...
 
 INPUT is a file or a folder (searched recursively: every file in it, whatever its extension, so
-documentation, images and archives in a data folder are fed to the readers too). `--synthetic`
+documentation, images and archives in a data folder are fed to the readers too). Files over
+`--max-bytes` (20 MB) are listed and skipped: at a million points `smooth` alone takes minutes,
+and those sizes are the memory benchmark's (docs/ROBUSTNESS.md). `--synthetic`
 adds the degenerate and hostile cases of issue 9 (0-3 points, identical, collinear, coplanar,
 duplicates, two clusters, 1e-9 / 1e9 / UTM-like scale, NaN, an empty file, a truncated PLY, a
 header claiming 10^12 vertices, non-UTF-8 bytes), generated into the output folder.
@@ -70,7 +72,8 @@ def parse_args():
     p.add_argument("--jobs", type=int, default=1)
     p.add_argument("--synthetic", action="store_true")
     p.add_argument("--commands", default=",".join(COMMANDS))
-    p.add_argument("--max-bytes", type=int, default=200_000_000, help="skip inputs larger than this")
+    p.add_argument("--max-bytes", type=int, default=20_000_000,
+                   help="skip larger inputs (default 20 MB: million-point files are the memory benchmark's)")
     return p.parse_args()
 
 
@@ -279,6 +282,8 @@ def main():
     t0 = time.monotonic()
     print(f"# {len(jobs)} cases: {len(commands)} commands × {len(inputs)} inputs "
           f"({len(skipped)} skipped, over {a.max_bytes} bytes); limit {a.timeout:.0f} s each", flush=True)
+    for p in skipped:
+        print(f"# skipped (larger than --max-bytes): {p}", flush=True)
     with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as pool:
         futures = [pool.submit(one_case, binary, c, p, a.out, a.timeout, infos[p]) for c, p in jobs]
         for f in futures:
