@@ -280,3 +280,34 @@ fn real_disc_meshes_map_without_flipped_triangles() {
         println!("{line}");
     }
 }
+
+/// The whole disc pipeline (`param::map_disc_mesh`, what the CLI and the Python package run):
+/// a disc with some faces stored reversed maps without flips onto the unit circle, the reversed
+/// faces counted; closed meshes, meshes without faces and unreferenced vertices are refused
+/// with the reason.
+#[test]
+fn the_disc_pipeline_orients_maps_and_refuses_what_is_not_a_disc() {
+    use pointweave::param::{map_disc_mesh, DiscMapError, DiscMapParams};
+    let mut mesh = disc(400, 3, true);
+    for f in [3, 10, 50] {
+        mesh = meshes::with_flipped_face(&mesh, f);
+    }
+    let d = map_disc_mesh(&mesh, &DiscMapParams::default()).unwrap();
+    assert_eq!(d.flipped_triangles, 0);
+    assert_eq!(d.reoriented_faces, 3);
+    for &b in &d.boundary {
+        let [u, v] = d.map.uv[b as usize];
+        assert!((u.hypot(v) - 1.0).abs() < 1e-12, "boundary vertex {b} at radius {}", u.hypot(v));
+    }
+    assert!(d.distortion.mean_angle_error_degrees > 0.0 && d.distortion.max_log2_area_ratio.is_finite());
+    let closed = meshes::icosphere(2);
+    assert_eq!(map_disc_mesh(&closed, &DiscMapParams::default()), Err(DiscMapError::LoopCount { loops: 0 }));
+    let e = map_disc_mesh(&closed, &DiscMapParams::default()).unwrap_err().to_string();
+    assert!(e.contains("cut it open first"), "{e}");
+    let none = TriMesh { vertices: mesh.vertices.clone(), triangles: Vec::new() };
+    assert_eq!(map_disc_mesh(&none, &DiscMapParams::default()), Err(DiscMapError::NoTriangles));
+    let mut extra = mesh.clone();
+    extra.vertices.push(Point3::new(9.0, 9.0, 9.0));
+    let v = extra.vertices.len() - 1;
+    assert_eq!(map_disc_mesh(&extra, &DiscMapParams::default()), Err(DiscMapError::Unreferenced { vertex: v }));
+}

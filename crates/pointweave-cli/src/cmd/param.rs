@@ -8,14 +8,11 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 use pointweave::io::Dataset;
-use pointweave::laplacian::{Stencils, WeightKind};
+use pointweave::laplacian::WeightKind;
 use pointweave::linalg::SolverChoice;
-use pointweave::mesh::{boundary_loops, orient_consistently};
-use pointweave::param::{
-    border_positions, convex_combination_map, flipped_triangles, BorderShape, ConvexMapParams, Spacing,
-};
+use pointweave::param::{map_disc_mesh, BorderShape, ConvexMapParams, DiscMapParams, Spacing};
 use pointweave::progress::Progress;
-use pointweave::{Point3, TriMesh};
+use pointweave::TriMesh;
 use serde_json::json;
 
 use crate::args::common::CommonArgs;
@@ -124,47 +121,6 @@ pub struct ParamArgs {
     pub common: CommonArgs,
 }
 
-/// Angle and area distortion of a map, per triangle against the 3D mesh.
-struct Distortion {
-    mean_angle_error_degrees: f64,
-    max_angle_error_degrees: f64,
-    /// Mean of `|log2 r|` with `r` the triangle's share of the parameter area over its share of
-    /// the 3D area.
-    mean_log2_area_ratio: f64,
-    max_log2_area_ratio: f64,
-}
-
-fn distortion(mesh: &TriMesh, uv: &[[f64; 2]]) -> Distortion {
-    let lift = |q: [f64; 2]| Point3::new(q[0], q[1], 0.0);
-    let angles = |p: [Point3; 3]| -> [f64; 3] {
-        let at = |a: Point3, b: Point3, c: Point3| (b - a).angle_between(c - a);
-        [at(p[0], p[1], p[2]), at(p[1], p[2], p[0]), at(p[2], p[0], p[1])]
-    };
-    let area = |p: [Point3; 3]| 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length();
-    let (mut a3, mut a2) = (Vec::new(), Vec::new());
-    let (mut sum_angle, mut max_angle) = (0.0f64, 0.0f64);
-    for t in &mesh.triangles {
-        let p = t.map(|i| mesh.vertices[i as usize]);
-        let q = t.map(|i| lift(uv[i as usize]));
-        for (x, y) in angles(p).iter().zip(angles(q)) {
-            let e = (x - y).abs().to_degrees();
-            sum_angle += e;
-            max_angle = max_angle.max(e);
-        }
-        a3.push(area(p));
-        a2.push(area(q));
-    }
-    let (t3, t2): (f64, f64) = (a3.iter().sum(), a2.iter().sum());
-    let logs: Vec<f64> = a3.iter().zip(&a2).map(|(x, y)| ((y / t2) / (x / t3)).log2().abs()).collect();
-    let faces = mesh.triangles.len().max(1) as f64;
-    Distortion {
-        mean_angle_error_degrees: sum_angle / (3.0 * faces),
-        max_angle_error_degrees: max_angle,
-        mean_log2_area_ratio: logs.iter().sum::<f64>() / faces,
-        max_log2_area_ratio: logs.iter().copied().fold(0.0, f64::max),
-    }
-}
-
 /// Runs `param`.
 pub fn run(args: ParamArgs) -> anyhow::Result<()> {
     args.common.apply()?;
@@ -172,63 +128,32 @@ pub fn run(args: ParamArgs) -> anyhow::Result<()> {
     let mut timings = Timings::default();
     let data = timings.time("read", || super::read_input(&args.input))?;
     let name = args.input.display().to_string();
-    if data.triangles.is_empty() {
-        anyhow::bail!("{name}: no triangles: param needs a disc mesh (one boundary loop)");
-    }
-    let stored = TriMesh { vertices: data.cloud.positions.clone(), triangles: data.triangles.clone() };
-    pointweave::mesh::validate(&stored).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
-    // Faces stored with mixed orientations are made consistent first (the majority orientation
-    // is kept); the written faces are the input's, only the map uses the oriented copy.
-    let oriented =
-        timings.time("orient", || orient_consistently(&stored)).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
-    let mesh = oriented.mesh;
-    let loops = timings.time("boundary", || boundary_loops(&mesh)).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
-    if loops.len() != 1 {
-        anyhow::bail!(
-            "{name}: found {} boundary loops; param maps disc meshes, which have exactly one{}",
-            loops.len(),
-            if loops.is_empty() { " (this mesh is closed: cut it open first)" } else { "" }
-        );
-    }
-    let boundary = &loops[0].indices;
-    let referenced = {
-        let mut r = vec![false; mesh.vertices.len()];
-        mesh.triangles.iter().flatten().for_each(|&i| r[i as usize] = true);
-        r
+    let mesh = TriMesh { vertices: data.cloud.positions.clone(), triangles: data.triangles.clone() };
+    let mut params = DiscMapParams {
+        border: match args.border {
+            Border::Circle => BorderShape::Circle,
+            Border::Square => BorderShape::Square,
+        },
+        spacing: match args.spacing {
+            SpacingArg::Uniform => Spacing::Uniform,
+            SpacingArg::Chord => Spacing::ChordLength,
+            SpacingArg::Centripetal => Spacing::Centripetal,
+        },
+        map: ConvexMapParams {
+            weights: args.weights.kind(),
+            allow_negative_weights: args.allow_negative,
+            ..ConvexMapParams::default()
+        },
     };
-    if let Some(v) = referenced.iter().position(|&r| !r) {
-        anyhow::bail!(
-            "{name}: vertex {v} is in no triangle, so it has no place in the map (remove unreferenced vertices first)"
-        );
-    }
-    let rings =
-        timings.time("rings", || Stencils::mesh_one_rings(&mesh)).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
-    let shape = match args.border {
-        Border::Circle => BorderShape::Circle,
-        Border::Square => BorderShape::Square,
-    };
-    let spacing = match args.spacing {
-        SpacingArg::Uniform => Spacing::Uniform,
-        SpacingArg::Chord => Spacing::ChordLength,
-        SpacingArg::Centripetal => Spacing::Centripetal,
-    };
-    let positions =
-        border_positions(&mesh.vertices, boundary, shape, spacing).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
-    let mut params = ConvexMapParams {
-        weights: args.weights.kind(),
-        allow_negative_weights: args.allow_negative,
-        ..ConvexMapParams::default()
-    };
-    params.solver.choice = args.solver.choice();
+    params.map.solver.choice = args.solver.choice();
     // The solve reports no counts; a named spinner shows that it runs (seconds to minutes at 1M
     // vertices, depending on the solver).
     let bar = Bar::new(args.common.show_progress());
     bar.start("convex combination map", 0);
-    let map = timings.time("map", || convex_combination_map(&mesh.vertices, &rings, boundary, &positions, &params));
+    let disc = timings.time("map", || map_disc_mesh(&mesh, &params));
     bar.finish();
-    let map = map.map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
-    let (flipped, _) = flipped_triangles(&map.uv, &mesh.triangles);
-    let d = distortion(&mesh, &map.uv);
+    let disc = disc.map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+    let (map, d, flipped) = (&disc.map, &disc.distortion, disc.flipped_triangles);
     let out = Dataset { texcoords: Some(map.uv.clone()), ..data };
     timings.time("write", || pointweave::io::write(&args.output.output, &out, &args.output.options()))?;
     let report = json!({
@@ -237,12 +162,12 @@ pub fn run(args: ParamArgs) -> anyhow::Result<()> {
         "output": args.output.output.display().to_string(),
         "vertices": mesh.vertices.len(),
         "triangles": mesh.triangles.len(),
-        "boundary_vertices": boundary.len(),
+        "boundary_vertices": disc.boundary.len(),
         "weights": args.weights.kind().name(),
         "border": format!("{:?}", args.border).to_lowercase(),
         "spacing": format!("{:?}", args.spacing).to_lowercase(),
         "flipped_triangles": flipped,
-        "reoriented_faces": oriented.flipped_faces,
+        "reoriented_faces": disc.reoriented_faces,
         "negative_weights": map.negative_weights,
         "solver": map.solve,
         "mean_angle_error_degrees": d.mean_angle_error_degrees,

@@ -433,7 +433,9 @@ pub fn average_spacing(index: &dyn SpatialIndex) -> Result<f64, NeighbourhoodErr
     let representative: Vec<u32> = order
         .iter()
         .enumerate()
-        .map(|(rank, &i)| *first.entry(points[i as usize].to_array().map(|c| (c + 0.0).to_bits())).or_insert(rank as u32))
+        .map(|(rank, &i)| {
+            *first.entry(points[i as usize].to_array().map(|c| (c + 0.0).to_bits())).or_insert(rank as u32)
+        })
         .collect();
     let copies = {
         let mut c = vec![0u32; order.len()];

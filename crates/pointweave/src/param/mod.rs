@@ -11,6 +11,8 @@
 //! * [`curve`]: polygonal curve reconstruction, the 1D map (§3.6.2): unorganized points of an open
 //!   curve in their order along it.
 //! * [`flipped_triangles`]: the triangles of a mesh whose image is reversed or degenerate.
+//! * [`disc`]: the whole pipeline for a disc mesh (checks, orientation, border, map, quality),
+//!   as the CLI's `param` and the Python `parameterize` run it.
 //!
 //! The theorems the tests check (§3.4): the maximum principle (every free image in the convex
 //! hull of the fixed ones); Floater's injectivity for meshes (positive weights, boundary onto a
@@ -31,12 +33,14 @@
 
 pub mod border;
 pub mod curve;
+pub mod disc;
 
 use rayon::prelude::*;
 use std::time::Instant;
 
 pub use border::{border_positions, BorderError, BorderShape, Spacing};
 pub use curve::{reconstruct_curve, CurveError, CurveOrder, CurveParams};
+pub use disc::{map_disc_mesh, DiscMap, DiscMapError, DiscMapParams, Distortion};
 
 use crate::laplacian::{laplacian_rows, LaplacianError, Normalization, Stencils, WeightKind};
 use crate::linalg::{solve_sparse, CsrMatrix, IterativeParams, SolveError, SolverParams, SolverReport};
