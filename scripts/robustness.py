@@ -12,7 +12,7 @@ adds the degenerate and hostile cases of issue 9 (0-3 points, identical, colline
 duplicates, two clusters, 1e-9 / 1e9 / UTM-like scale, NaN, an empty file, a truncated PLY, a
 header claiming 10^12 vertices, non-UTF-8 bytes), generated into the output folder.
 
-Each case runs one command with `--json -j 1` on one input, with a time limit, after a sentinel
+Each case runs one command (render included: its PNG must be complete) with `--json -j 1` on one input, with a time limit, after a sentinel
 file has been put where the output goes. Its outcome is one of:
 
   ok       exit 0, the JSON report on stdout parses, the output replaced the sentinel, re-reads
@@ -59,6 +59,7 @@ COMMANDS = {
     "mesh": ("ply", [], True),
     "smooth": ("ply", [], True),
     "average": ("ply", [], False),
+    "render": ("png", ["--size", "320x240"], False),
 }
 MESH_OUTPUTS = {"mesh", "param", "graph-cover"}
 
@@ -162,6 +163,10 @@ def one_case(binary, name, path, out_root, timeout, in_info):
     data = open(out_path, "rb").read()
     if data == SENTINEL:
         return verdict("CORRUPT", "exit 0 but the output was not written")
+    if ext == "png":
+        if not data.startswith(b"\x89PNG\r\n\x1a\n") or b"IEND" not in data[-16:]:
+            return verdict("CORRUPT", "the PNG output is not a complete PNG file")
+        return verdict("ok", f"{len(data)} bytes of PNG")
     if ext == "json":
         try:
             loops = json.loads(data)

@@ -44,6 +44,8 @@ enum Command {
     Smooth(cmd::smooth::SmoothArgs),
     /// The smooth average of two point clouds (paired point for point, or smoothed together).
     Average(cmd::average::AverageArgs),
+    /// Renders a cloud, mesh or curves (and boundary loops over them) into a PNG image.
+    Render(cmd::render::RenderArgs),
 }
 
 /// The message of the last panic (see the hook in `main`).
@@ -107,6 +109,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Curve(a) => cmd::curve::run(a),
         Command::Smooth(a) => cmd::smooth::run(a),
         Command::Average(a) => cmd::average::run(a),
+        Command::Render(a) => cmd::render::run(a),
         Command::Boundary(a) => cmd::boundary::run(a),
         Command::Mesh(a) => cmd::mesh::run(a),
     }

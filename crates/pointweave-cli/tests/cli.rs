@@ -576,6 +576,8 @@ fn every_command_writes_the_same_bytes_for_any_thread_count_and_run() {
         ("smooth-maxdev", vec![d("noisy.xyz"), "--max-deviation".into(), "0.01".into()], "xyz"),
         ("average", vec![d("noisy.xyz"), d("sphere.xyz")], "ply"),
         ("average-paired", vec![d("noisy.xyz"), d("sphere.xyz"), "--paired".into()], "ply"),
+        ("render", vec![bunny.clone(), "--shading".into(), "smooth".into(), "--size".into(), "200x150".into()], "png"),
+        ("render-cloud", vec![d("disc.xyz"), "--view".into(), "top".into(), "--size".into(), "200x150".into()], "png"),
     ];
     for (name, args, ext) in cases {
         let command = name.split('-').next().unwrap();
@@ -598,6 +600,52 @@ fn every_command_writes_the_same_bytes_for_any_thread_count_and_run() {
         assert_eq!(outputs[0], outputs[1], "{name}: -j 1 and -j 2 differ");
         assert_eq!(outputs[1], outputs[2], "{name}: two runs differ");
     }
+}
+
+/// `render`: a PNG of the requested size for a mesh, a cloud with its boundary loops (JSON of
+/// `boundary`) and curves; a non-PNG output name is a usage error; a broken overlay is refused
+/// without touching an existing image.
+#[test]
+fn render_writes_pngs_and_refuses_what_it_cannot_draw() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let cloud = repo_file("testdata/mesh_with_border.xyz").to_str().unwrap().to_string();
+    assert!(run(&["boundary", &cloud, "-o", &p("loops.json"), "-q"]).status.success());
+    assert!(run(&["boundary", &cloud, "-o", &p("loops.obj"), "-q"]).status.success());
+    for (input, extra) in [
+        (repo_file("testdata/bunny.off").to_str().unwrap().to_string(), vec!["--view", "front", "--wireframe"]),
+        (cloud.clone(), vec!["--loops", "LOOPS_JSON", "--view", "top"]),
+        (cloud.clone(), vec!["--loops", "LOOPS_OBJ", "--point-size", "2"]),
+        (p("loops.obj"), vec![]),
+    ] {
+        let out = p("img.png");
+        let (lj, lo) = (p("loops.json"), p("loops.obj"));
+        let mut a = vec!["render", input.as_str(), "-o", out.as_str(), "--size", "300x200", "--json"];
+        a.extend(extra.iter().map(|&x| match x {
+            "LOOPS_JSON" => lj.as_str(),
+            "LOOPS_OBJ" => lo.as_str(),
+            other => other,
+        }));
+        let o = run(&a);
+        assert!(o.status.success(), "{a:?}: {}", stderr(&o));
+        let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!((report["width"].as_u64(), report["height"].as_u64()), (Some(300), Some(200)));
+        assert!(report["drawn"]["covered_fraction"].as_f64().unwrap() > 0.01, "{report}");
+        let bytes = std::fs::read(&out).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        if a.contains(&"LOOPS_JSON") || extra.contains(&"LOOPS_JSON") {
+            assert!(report["drawn"]["segments"].as_u64().unwrap() > 10, "{report}");
+        }
+    }
+    let o = run(&["render", &cloud, "-o", &p("img.jpg")]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    std::fs::write(p("keep.png"), b"old image").unwrap();
+    std::fs::write(p("bad.json"), b"{\"loops\": [{\"indices\": [0, -1]}]}").unwrap();
+    let o = run(&["render", &cloud, "-o", &p("keep.png"), "--loops", &p("bad.json")]);
+    assert_input_error(&o, "loop 0 has an index that is not a point index");
+    let o = run(&["render", &cloud, "-o", &p("keep.png"), "--loops", &p("loops.json"), "--size", "0x10"]);
+    assert_input_error(&o, "width and height must be 1 to 16384");
+    assert_eq!(std::fs::read(p("keep.png")).unwrap(), b"old image");
 }
 
 /// Issue 9: Ctrl-C (SIGINT) stops a long run at once with exit code 130, leaves no temporary

@@ -27,6 +27,7 @@
 //! 7. [`smooth`] smooths anything defined on a graph (clouds, meshes, curve networks, signals) by
 //!    Tikhonov regularization of the generalized Laplacian, with λ chosen from a deviation budget
 //!    (a noise level, given or estimated; an SSE; a maximum deviation per point; chapter 9).
+//! 8. [`render`] draws clouds, meshes and curves into PNG images (headless, deterministic).
 //!
 //! ## Conventions
 //!
@@ -51,6 +52,7 @@ pub mod normals;
 pub mod param;
 pub mod progress;
 pub mod reconstruct;
+pub mod render;
 pub mod smooth;
 pub mod spatial;
 pub mod surface;

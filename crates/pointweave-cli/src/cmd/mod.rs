@@ -10,6 +10,7 @@ pub mod info;
 pub mod mesh;
 pub mod normals;
 pub mod param;
+pub mod render;
 pub mod smooth;
 
 use std::path::Path;
