@@ -14,7 +14,8 @@
 //!   and the projected area (`0.6 √(area / n)`, 0.75 to 6 px) so that a surface reads as closed.
 //! * **Curves**: the file's edges and polylines in dark blue; an overlay (boundary loops from
 //!   `pointweave boundary`, OBJ `l` lines or PLY edges with their own vertices) in a palette of
-//!   six colours (amber first, distinct from the red of boundary edges), 3 px wide and in front of the surface within 5% of the depth range.
+//!   six colours (amber first, distinct from the red of boundary edges), 3 px wide and in front
+//!   of the surface within 15% of the depth range.
 //!
 //! The rasterizer is written here rather than taken from a crate: the 2D crates (tiny-skia and
 //! the like) have no depth buffer, and a z-buffered triangle and line fill is a few dozen lines.
@@ -269,7 +270,8 @@ pub fn render(
             .filter(|(a, b)| a != b)
             .collect();
         edges.sort_unstable();
-        let bias = 2e-3 * range;
+        // Lines on a surface win against it within the depth of a few pixels at a 45° slope.
+        let bias = 3.0 / cam.scale();
         let mut highlighted = Vec::new();
         let mut k = 0;
         while k < edges.len() {
@@ -330,7 +332,7 @@ pub fn render(
     report.segments += draw_polylines(&mut canvas, &proj, &data.polylines, 1.5, curve_bias, |_| CURVE);
     if let Some(o) = overlay {
         let op: Vec<camera::Projected> = o.points.iter().map(|&p| cam.project(p)).collect();
-        let bias = 5e-2 * range;
+        let bias = 0.15 * range;
         report.segments += draw_polylines(&mut canvas, &op, &o.polylines, 3.0, bias, |l| PALETTE[l % PALETTE.len()]);
         for [a, b] in &o.edges {
             canvas.line(op[*a as usize], op[*b as usize], 3.0, bias, PALETTE[0]);

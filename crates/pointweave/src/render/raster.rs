@@ -78,7 +78,8 @@ impl Canvas {
     /// A line `width` pixels wide, in front of surfaces within `bias` depth.
     pub fn line(&mut self, a: Projected, b: Projected, width: f64, bias: f64, color: Rgb) {
         let steps = ((b.x - a.x).abs().max((b.y - a.y).abs()).ceil() as usize).clamp(1, 1 << 16);
-        let r = (width / 2.0).max(0.5);
+        // At least 0.75 px: a thinner brush misses pixels whose centres a diagonal passes by.
+        let r = (width / 2.0).max(0.75);
         let reach = r.ceil() as i64;
         for s in 0..=steps {
             let t = s as f64 / steps as f64;
