@@ -28,7 +28,7 @@ use pointweave::reconstruct::{
 use pointweave::smooth::kinds::{columns, points_of};
 use pointweave::smooth::{
     cloud_laplacian, feature_laplacian, mesh_laplacian, smooth as smooth_graph, Budget, CloudStencil, DeviationNorm,
-    FeatureParams, FixedPoints, SmoothParams, TikhonovOptions,
+    FeatureParams,
 };
 use pointweave::{Point3, PointCloud, TriMesh, Vector3};
 
@@ -375,16 +375,7 @@ fn smooth<'py>(
                 .map_err(|e| e.to_string())?;
             graph.laplacian = lf.matrix;
         }
-        let params = SmoothParams {
-            budget,
-            shape_dim: graph.shape_dim,
-            options: TikhonovOptions {
-                weights: graph.weights.clone(),
-                fixed: FixedPoints { indices: graph.fixed.clone(), values: None },
-                ..Default::default()
-            },
-            ..Default::default()
-        };
+        let params = graph.smooth_params(budget);
         let r = smooth_graph(&graph.laplacian, &data, &params).map_err(|e| e.to_string())?;
         let x = graph.expand(r.x.clone());
         let report = serde_json::json!({

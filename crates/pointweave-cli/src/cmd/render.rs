@@ -16,25 +16,6 @@ use serde_json::json;
 use crate::args::common::CommonArgs;
 use crate::report::{emit, Timings};
 
-/// View choices.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum ViewArg {
-    /// From (+1, −1, +1), z up.
-    Iso,
-    /// From −y.
-    Front,
-    /// From +y.
-    Back,
-    /// From +z.
-    Top,
-    /// From −z.
-    Bottom,
-    /// From −x.
-    Left,
-    /// From +x.
-    Right,
-}
-
 /// Shading choices.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum ShadingArg {
@@ -56,9 +37,10 @@ pub struct RenderArgs {
     /// lines, PLY edges) or any file with polylines or edges.
     #[arg(long, value_name = "LOOPS")]
     pub loops: Option<PathBuf>,
-    /// Where the camera looks from.
-    #[arg(long, value_enum, default_value = "iso")]
-    pub view: ViewArg,
+    /// Where the camera looks from: iso (from +x −y +z), front (−y), back (+y), top (+z),
+    /// bottom (−z), left (−x), right (+x); z up, y up for top and bottom.
+    #[arg(long, default_value = "iso", value_parser = parse_view)]
+    pub view: View,
     /// Image size, WIDTHxHEIGHT.
     #[arg(long, default_value = "1024x768", value_parser = parse_size)]
     pub size: (u32, u32),
@@ -73,6 +55,13 @@ pub struct RenderArgs {
     pub point_size: Option<f64>,
     #[command(flatten)]
     pub common: CommonArgs,
+}
+
+fn parse_view(s: &str) -> Result<View, String> {
+    View::NAMES.iter().find(|(name, _)| *name == s).map(|&(_, v)| v).ok_or_else(|| {
+        let names: Vec<&str> = View::NAMES.iter().map(|(n, _)| *n).collect();
+        format!("unknown view `{s}` (one of {})", names.join(", "))
+    })
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -134,15 +123,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         None => None,
     };
     let params = RenderParams {
-        view: match args.view {
-            ViewArg::Iso => View::Iso,
-            ViewArg::Front => View::Front,
-            ViewArg::Back => View::Back,
-            ViewArg::Top => View::Top,
-            ViewArg::Bottom => View::Bottom,
-            ViewArg::Left => View::Left,
-            ViewArg::Right => View::Right,
-        },
+        view: args.view,
         width: args.size.0,
         height: args.size.1,
         shading: match args.shading {

@@ -21,7 +21,7 @@ use pointweave::progress::Progress;
 use pointweave::smooth::kinds::{columns, points_of};
 use pointweave::smooth::{
     cloud_laplacian, feature_laplacian, mesh_laplacian, polyline_laplacian, signal_laplacian, smooth, Budget,
-    CloudStencil, FeatureParams, FixedPoints, Junctions, SmoothParams, SmoothSolver, SmoothingGraph, TikhonovOptions,
+    CloudStencil, FeatureParams, Junctions, SmoothSolver, SmoothingGraph,
 };
 use pointweave::{Point3, TriMesh, Vector3};
 use serde_json::json;
@@ -303,17 +303,8 @@ pub fn run(args: SmoothArgs) -> anyhow::Result<()> {
         SolverArg::Cholesky => SmoothSolver::Cholesky,
         SolverArg::Cg => SmoothSolver::ConjugateGradient,
     };
-    let params = SmoothParams {
-        budget,
-        shape_dim: graph.shape_dim,
-        options: TikhonovOptions {
-            weights: graph.weights.clone(),
-            fixed: FixedPoints { indices: graph.fixed.clone(), values: None },
-            solver,
-            ..Default::default()
-        },
-        ..Default::default()
-    };
+    let mut params = graph.smooth_params(budget);
+    params.options.solver = solver;
     bar.start("smoothing", 0);
     let result = timings.time("smooth", || smooth(&graph.laplacian, &data, &params));
     bar.finish();

@@ -39,7 +39,7 @@
 
 use rayon::prelude::*;
 
-use super::SmoothError;
+use super::{Budget, FixedPoints, SmoothError, SmoothParams, TikhonovOptions};
 use crate::graph::CsrGraph;
 use crate::laplacian::{laplacian, Normalization, Stencils, WeightKind};
 use crate::linalg::CsrMatrix;
@@ -441,6 +441,21 @@ impl SmoothingGraph {
         match &self.vertex_of {
             None => x,
             Some(of) => x.iter().map(|c| of.iter().map(|&v| c[v as usize]).collect()).collect(),
+        }
+    }
+
+    /// The [`SmoothParams`] of smoothing on this graph within `budget`: its shape dimension,
+    /// data weights (copies merged) and fixed points, the default solver and λ search.
+    pub fn smooth_params(&self, budget: Budget) -> SmoothParams {
+        SmoothParams {
+            budget,
+            shape_dim: self.shape_dim,
+            options: TikhonovOptions {
+                weights: self.weights.clone(),
+                fixed: FixedPoints { indices: self.fixed.clone(), values: None },
+                ..Default::default()
+            },
+            ..Default::default()
         }
     }
 }
