@@ -26,14 +26,21 @@ fn las_with_a_non_finite_coordinate_is_refused() {
     assert!(err.contains("las-nonfinite-coordinate.las"), "{err}");
 }
 
-/// boundary_loops: a loop's confidence left [0, 1].
+/// boundary_loops: a loop's confidence left [0, 1]. The input is 60 points at 36 distinct
+/// positions; since exact duplicates run as one point, the default k = 16 neighbours span half
+/// the cloud and find no loop, so the loop the finding was about is asked for with k = 8.
 #[test]
 fn boundary_loop_confidence_stays_in_the_unit_interval() {
     let pts = points(&std::fs::read(asset("boundary-confidence-range.f32")).unwrap());
-    let r = boundary_loops(&pts, None, &BoundaryParams::default(), &NoProgress).expect("this cloud has loops");
-    assert!(!r.loops.is_empty());
-    for l in &r.loops {
-        assert!((0.0..=1.0).contains(&l.confidence), "{l:?}");
+    for k in [None, Some(8)] {
+        let r = boundary_loops(&pts, None, &BoundaryParams { k, ..BoundaryParams::default() }, &NoProgress)
+            .expect("a valid cloud");
+        if k.is_some() {
+            assert!(!r.loops.is_empty(), "k = {k:?}");
+        }
+        for l in &r.loops {
+            assert!((0.0..=1.0).contains(&l.confidence), "{l:?}");
+        }
     }
 }
 
