@@ -74,3 +74,21 @@ fn boundary_chain_through_coincident_points_does_not_panic() {
     assert!(!r.loops.is_empty(), "the chain that crashed is found");
     assert!(r.loops.iter().all(|l| l.indices.iter().all(|&i| (i as usize) < pts.len())));
 }
+
+/// snap: 300 scattered points gave a "closed" mesh with 3 non-manifold edges and 2 degenerate
+/// triangles. A grid vertex that shared its point with another could neither collapse nor move
+/// (its 16 nearest points were all taken), and the mesh was returned anyway. Now the search for
+/// a free point widens, and a mesh that is not a closed, oriented manifold is never returned
+/// (a coarser attempt follows, or `NotManifold`).
+#[test]
+fn snap_never_returns_a_mesh_that_is_not_a_closed_manifold() {
+    let pts = points(&std::fs::read(asset("snap-crash-d94e9bdd.f32")).unwrap());
+    let r = pointweave::reconstruct::snap(&pts, None, &pointweave::reconstruct::SnapParams::default(), &NoProgress);
+    let Ok(r) = r else { return };
+    pointweave::mesh::validate(&r.mesh).expect("the mesh validates");
+    let t = &r.topology;
+    assert!(t.closed && t.edge_manifold && t.vertex_manifold, "not a closed manifold: {t:?}");
+    assert!(t.consistently_oriented, "inconsistent orientation");
+    assert_eq!(r.mesh.vertices, pts, "vertices are not the input points");
+    assert_eq!(t.referenced_vertices, r.points_used);
+}

@@ -192,14 +192,15 @@ pub(crate) struct CollapseCounts {
 
 /// Collapses `mesh` so that every live vertex has its own point (module docs). `point_of[v]` is
 /// the input point of grid vertex `v` and is updated for moved vertices; `distance(p, q)`
-/// measures input points and `alternatives(v)` lists candidate points for moving `v`, nearest
-/// first.
+/// measures input points and `alternatives(v, k)` lists the `k` nearest candidate points for
+/// moving `v`, nearest first; `k` grows (16, 64, 256, ...) until a free point turns up or every
+/// point has been offered.
 pub(crate) fn collapse_to_points(
     mesh: &mut CollapseMesh,
     point_of: &mut [u32],
     point_count: usize,
     distance: impl Fn(u32, u32) -> f64,
-    alternatives: impl Fn(u32) -> Vec<u32>,
+    alternatives: impl Fn(u32, usize) -> Vec<u32>,
 ) -> CollapseCounts {
     let mut counts = CollapseCounts::default();
     let mut scratch = Scratch::default();
@@ -265,7 +266,17 @@ pub(crate) fn collapse_to_points(
             counts.duplicates_collapsed += 1;
             continue;
         }
-        match alternatives(u).into_iter().find(|&p| owner[p as usize] == u32::MAX) {
+        let mut free = None;
+        let mut k = 16;
+        while free.is_none() {
+            let offered = alternatives(u, k.min(point_count));
+            free = offered.iter().copied().find(|&p| owner[p as usize] == u32::MAX);
+            if k >= point_count || offered.len() < k.min(point_count) {
+                break;
+            }
+            k *= 4;
+        }
+        match free {
             Some(p) => {
                 point_of[u as usize] = p;
                 owner[p as usize] = u;
@@ -312,7 +323,7 @@ mod tests {
         let mut mesh = CollapseMesh::new(6, octahedron());
         // 0 and 2 share a point; 1 and 3 (not adjacent) share another.
         let mut point_of = vec![0u32, 1, 0, 1, 2, 3];
-        let counts = collapse_to_points(&mut mesh, &mut point_of, 5, |a, b| f64::from(a.abs_diff(b)), |_| vec![4]);
+        let counts = collapse_to_points(&mut mesh, &mut point_of, 5, |a, b| f64::from(a.abs_diff(b)), |_, _| vec![4]);
         assert_eq!(counts.same_point, 1);
         assert_eq!(counts.unresolved, 0);
         let live: Vec<u32> = (0..6).filter(|&v| mesh.is_alive(v)).collect();

@@ -198,6 +198,23 @@ pub enum SnapError {
         /// One such point.
         example: usize,
     },
+    /// Even the last attempt's grid vertices could not all get points of their own, so the mesh
+    /// would not be a closed manifold (it is not returned).
+    #[error(
+        "the snapped mesh would not be a closed manifold ({non_manifold_edges} non-manifold edges, \
+         {degenerate_faces} degenerate triangles; {shared_points} grid vertices left sharing a point) at voxel size \
+         {voxel_size:e}: the cloud is too sparse or uneven for this grid; try a larger --resolution"
+    )]
+    NotManifold {
+        /// Non-manifold edges.
+        non_manifold_edges: usize,
+        /// Triangles with a repeated vertex.
+        degenerate_faces: usize,
+        /// Grid vertices that kept a point another vertex has.
+        shared_points: usize,
+        /// The voxel size of the last attempt.
+        voxel_size: f64,
+    },
     /// The cover gave no surface with enough points (fewer than 4 distinct points).
     #[error("no closed surface of at least 4 points was found (the cover has {cover_triangles} triangles)")]
     NoSurface {
@@ -508,6 +525,21 @@ fn snap_at(
     stages.push(("insertion", clock_insert.elapsed().as_secs_f64()));
     let topology = topology_report(&mesh)?;
     lap("check", stages);
+    // The collapses keep a closed manifold; what can still break it is a grid vertex left
+    // sharing its point with another (no collapse allowed, no free point near). Such a mesh is
+    // never returned: a coarser attempt follows, or the last one says so.
+    let t = &topology;
+    if !(t.closed && t.edge_manifold && t.vertex_manifold && t.consistently_oriented && t.degenerate_faces == 0) {
+        if !last {
+            return Ok(None);
+        }
+        return Err(SnapError::NotManifold {
+            non_manifold_edges: t.non_manifold_edges,
+            degenerate_faces: t.degenerate_faces,
+            shared_points: best.counts.unresolved,
+            voxel_size: h,
+        });
+    }
     Ok(Some(SnapResult {
         spacing,
         voxel_size: h,
@@ -833,9 +865,9 @@ impl Context<'_> {
             &mut point_of,
             self.point_count,
             |a, b| (pts[a as usize] - pts[b as usize]).length_squared(),
-            |v| {
+            |v, k| {
                 let mut out = Vec::new();
-                self.sample.tree.knn(positions[v as usize], 16, f64::INFINITY, None, &mut out);
+                self.sample.tree.knn(positions[v as usize], k, f64::INFINITY, None, &mut out);
                 out.into_iter().map(|n| n.index).collect()
             },
         );
