@@ -449,6 +449,54 @@ fn parameterize<'py>(
     Ok((uv, to_py(py, &report)?))
 }
 
+/// A headless render as an `(height, width, 3)` uint8 array; see the Python docstring.
+#[pyfunction]
+#[pyo3(signature = (points, faces=None, normals=None, loops=None, view="iso", width=1024, height=768, shading="flat", wireframe=false, point_radius=None))]
+#[allow(clippy::too_many_arguments)]
+fn render<'py>(
+    py: Python<'py>,
+    points: PyReadonlyArray2<'py, f64>,
+    faces: Option<PyReadonlyArray2<'py, u32>>,
+    normals: Option<PyReadonlyArray2<'py, f64>>,
+    loops: Option<Vec<Vec<u32>>>,
+    view: &str,
+    width: u32,
+    height: u32,
+    shading: &str,
+    wireframe: bool,
+    point_radius: Option<f64>,
+) -> PyResult<Bound<'py, numpy::PyArray3<u8>>> {
+    use pointweave::render::{Overlay, RenderParams, Shading, View};
+    let p = as_points(&points, "points")?;
+    let mut data = Dataset::from_cloud(PointCloud::from_positions(p.to_vec()));
+    if let Some(f) = &faces {
+        data.triangles = as_faces(f, p.len())?;
+    }
+    if let Some(n) = &normals {
+        data.cloud.normals = Some(as_points(n, "normals")?.to_vec());
+    }
+    let view = View::NAMES.iter().find(|(n, _)| *n == view).map(|&(_, v)| v).ok_or_else(|| {
+        fail(format!(
+            "view must be one of {}, got {view:?}",
+            View::NAMES.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+        ))
+    })?;
+    let shading = match shading {
+        "flat" => Shading::Flat,
+        "smooth" => Shading::Smooth,
+        s => return Err(fail(format!("shading must be \"flat\" or \"smooth\", got {s:?}"))),
+    };
+    let overlay = loops.map(|l| Overlay {
+        points: p.to_vec(),
+        polylines: l.into_iter().map(|indices| pointweave::Polyline { indices, closed: true }).collect(),
+        edges: Vec::new(),
+    });
+    let params = RenderParams { view, width, height, shading, wireframe, point_radius, ..RenderParams::default() };
+    let (image, _) = py.allow_threads(|| pointweave::render::render(&data, overlay.as_ref(), &params)).map_err(fail)?;
+    let shape = (image.height as usize, image.width as usize, 3);
+    Ok(numpy::ndarray::Array3::from_shape_vec(shape, image.rgb).expect("h × w × 3").into_pyarray(py))
+}
+
 /// The native module.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -462,5 +510,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mesh, m)?)?;
     m.add_function(wrap_pyfunction!(smooth, m)?)?;
     m.add_function(wrap_pyfunction!(parameterize, m)?)?;
+    m.add_function(wrap_pyfunction!(render, m)?)?;
     Ok(())
 }

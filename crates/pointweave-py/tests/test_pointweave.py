@@ -237,3 +237,51 @@ def test_the_docstring_example_runs():
 
     failures, tried = doctest.testmod(pw)
     assert tried > 0 and failures == 0
+
+
+def test_render_matches_the_cli_image(tmp_path, cli):
+    p = sphere(2000)
+    faces, _ = pw.mesh(p, method="snap")
+    img = pw.render(p, faces, size=(200, 150), view="front")
+    assert img.shape == (150, 200, 3) and img.dtype == np.uint8
+    drawn = (img != 255).any(axis=2).mean()
+    assert abs(drawn - np.pi * (0.45 * 150) ** 2 / (200 * 150)) < 0.02
+    pw.write(tmp_path / "s.ply", p, faces=faces)
+    run(cli, "render", tmp_path / "s.ply", "-o", tmp_path / "s.png", "--size", "200x150", "--view", "front")
+    import zlib
+    data = (tmp_path / "s.png").read_bytes()
+    # Decode the CLI's PNG (8-bit RGB, one IDAT stream) without extra packages and compare.
+    chunks, i = b"", 8
+    while i < len(data):
+        n = int.from_bytes(data[i:i + 4], "big")
+        if data[i + 4:i + 8] == b"IDAT":
+            chunks += data[i + 8:i + 8 + n]
+        i += 12 + n
+    raw = zlib.decompress(chunks)
+    stride = 200 * 3
+    rows, prev = [], bytearray(stride)
+    for y in range(150):
+        f, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
+        for x in range(stride):
+            a = line[x - 3] if x >= 3 else 0
+            b = prev[x]
+            c = prev[x - 3] if x >= 3 else 0
+            if f == 1:
+                line[x] = (line[x] + a) & 255
+            elif f == 2:
+                line[x] = (line[x] + b) & 255
+            elif f == 3:
+                line[x] = (line[x] + (a + b) // 2) & 255
+            elif f == 4:
+                pa, pb, pc = abs(b - c), abs(a - c), abs(a + b - 2 * c)
+                line[x] = (line[x] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
+        rows.append(bytes(line))
+        prev = line
+    cli_img = np.frombuffer(b"".join(rows), dtype=np.uint8).reshape(150, 200, 3)
+    np.testing.assert_array_equal(img, cli_img)
+    loops = [l["indices"] for l in pw.boundary_loops(disc(2000))["loops"]]
+    over = pw.render(disc(2000), loops=loops, view="top", size=(200, 150))
+    amber = (over[:, :, 0] > 200) & (over[:, :, 1] > 120) & (over[:, :, 1] < 200) & (over[:, :, 2] < 60)
+    assert amber.sum() > 50
+    with pytest.raises(pw.PointweaveError, match="view must be one of"):
+        pw.render(p, view="sideways")

@@ -36,6 +36,7 @@ __all__ = [
     "mesh",
     "smooth",
     "parameterize",
+    "render",
 ]
 
 
@@ -202,3 +203,30 @@ def parameterize(
     mean-value, shape-preserving. Returns ``(uv (n, 2) float64, report)`` with the flipped
     triangles, the faces reoriented and the angle/area distortion."""
     return _native.parameterize(_points(vertices, "vertices"), _faces(faces), weights, border, spacing)
+
+
+def render(
+    points: Any,
+    faces: Any = None,
+    normals: Any = None,
+    loops: Optional[Sequence[Any]] = None,
+    view: str = "iso",
+    size: Tuple[int, int] = (1024, 768),
+    shading: str = "flat",
+    wireframe: bool = False,
+    point_radius: Optional[float] = None,
+) -> np.ndarray:
+    """A headless render, as ``pointweave render`` draws it, returned as an ``(height, width, 3)``
+    uint8 RGB array (show it with matplotlib's ``imshow``, save it with any image library).
+
+    Without ``faces`` the points are splats (shaded by ``normals`` if given, else by depth); with
+    them a shaded mesh (front faces blue-grey, back faces orange, boundary edges red).
+    ``loops``: index sequences (e.g. ``[l["indices"] for l in boundary_loops(p)["loops"]]``),
+    drawn closed over the scene. ``view``: iso, front, back, top, bottom, left, right.
+    """
+    p = _points(points)
+    f = None if faces is None else _faces(faces)
+    n = None if normals is None else _points(normals, "normals")
+    ls = None if loops is None else [np.asarray(l, dtype=np.int64).astype(np.uint32).tolist() for l in loops]
+    w, h = (int(size[0]), int(size[1]))
+    return _native.render(p, f, n, ls, view, w, h, shading, bool(wireframe), point_radius)

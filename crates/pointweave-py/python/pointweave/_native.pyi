@@ -59,3 +59,15 @@ def parameterize(
     border: str = "circle",
     spacing: str = "chord",
 ) -> Tuple[npt.NDArray[np.float64], Dict[str, Any]]: ...
+def render(
+    points: npt.NDArray[np.float64],
+    faces: Optional[npt.NDArray[np.uint32]] = None,
+    normals: Optional[npt.NDArray[np.float64]] = None,
+    loops: Optional[List[List[int]]] = None,
+    view: str = "iso",
+    width: int = 1024,
+    height: int = 768,
+    shading: str = "flat",
+    wireframe: bool = False,
+    point_radius: Optional[float] = None,
+) -> npt.NDArray[np.uint8]: ...
