@@ -10,10 +10,5 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     let Ok(r) = snap(&points, None, &SnapParams::default(), &NoProgress) else {
         return;
     };
-    pointweave::mesh::validate(&r.mesh).expect("the mesh validates");
-    let t = &r.topology;
-    assert!(t.closed && t.edge_manifold && t.vertex_manifold, "not a closed manifold: {t:?}");
-    assert!(t.consistently_oriented, "inconsistent orientation");
-    assert_eq!(r.mesh.vertices, points, "vertices are not the input points");
-    assert_eq!(t.referenced_vertices, r.points_used);
+    pointweave_testkit::oracles::assert_snap_promises(&r, &points);
 });

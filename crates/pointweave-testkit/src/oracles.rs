@@ -156,6 +156,22 @@ pub fn assert_points_close(a: &[Point3], b: &[Point3], tol: f64) {
     }
 }
 
+/// What volumetric snapping promises of every mesh it returns (the fuzz target `snap` and its
+/// regression tests): it validates, is closed, edge- and vertex-manifold and consistently
+/// oriented, its vertices are the input `points` unchanged, and `points_used` counts the
+/// referenced ones.
+///
+/// # Panics
+/// When any of these does not hold.
+pub fn assert_snap_promises(r: &pointweave::reconstruct::SnapResult, points: &[Point3]) {
+    pointweave::mesh::validate(&r.mesh).expect("the mesh validates");
+    let t = &r.topology;
+    assert!(t.closed && t.edge_manifold && t.vertex_manifold, "not a closed manifold: {t:?}");
+    assert!(t.consistently_oriented, "inconsistent orientation");
+    assert_eq!(r.mesh.vertices, points, "vertices are not the input points");
+    assert_eq!(t.referenced_vertices, r.points_used);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -85,10 +85,5 @@ fn snap_never_returns_a_mesh_that_is_not_a_closed_manifold() {
     let pts = points(&std::fs::read(asset("snap-crash-d94e9bdd.f32")).unwrap());
     let r = pointweave::reconstruct::snap(&pts, None, &pointweave::reconstruct::SnapParams::default(), &NoProgress);
     let Ok(r) = r else { return };
-    pointweave::mesh::validate(&r.mesh).expect("the mesh validates");
-    let t = &r.topology;
-    assert!(t.closed && t.edge_manifold && t.vertex_manifold, "not a closed manifold: {t:?}");
-    assert!(t.consistently_oriented, "inconsistent orientation");
-    assert_eq!(r.mesh.vertices, pts, "vertices are not the input points");
-    assert_eq!(t.referenced_vertices, r.points_used);
+    pointweave_testkit::oracles::assert_snap_promises(&r, &pts);
 }
