@@ -475,12 +475,8 @@ fn render<'py>(
     if let Some(n) = &normals {
         data.cloud.normals = Some(as_points(n, "normals")?.to_vec());
     }
-    let view = View::NAMES.iter().find(|(n, _)| *n == view).map(|&(_, v)| v).ok_or_else(|| {
-        fail(format!(
-            "view must be one of {}, got {view:?}",
-            View::NAMES.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
-        ))
-    })?;
+    let view =
+        View::from_name(view).ok_or_else(|| fail(format!("view must be one of {}, got {view:?}", View::names())))?;
     let shading = match shading {
         "flat" => Shading::Flat,
         "smooth" => Shading::Smooth,

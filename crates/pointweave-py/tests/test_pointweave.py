@@ -6,6 +6,7 @@ import json
 import os
 import subprocess
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -215,21 +216,28 @@ def test_errors_carry_the_cli_message(tmp_path, cli):
 
 
 def test_work_runs_without_the_gil():
-    p = disc(60000, seed=9)
+    # The main thread records when it runs while a worker is inside a long native call; with the
+    # GIL held for the call it could not run at all inside the call's interval.
+    p = disc(150000, seed=9)
+    span = {}
     done = threading.Event()
-    ticks = 0
 
     def work():
+        span["start"] = time.perf_counter()
         pw.normals(p)
+        span["end"] = time.perf_counter()
         done.set()
 
+    ticks = []
     t = threading.Thread(target=work)
     t.start()
     while not done.is_set():
-        ticks += 1
+        ticks.append(time.perf_counter())
     t.join()
-    # With the GIL held for the whole call the loop could not run meanwhile.
-    assert ticks > 1000, ticks
+    start, end = span["start"] + 0.02, span["end"] - 0.02
+    assert end - start > 0.05, "the call is too short to tell"
+    inside = sum(start < x < end for x in ticks)
+    assert inside > 100, f"{inside} main-thread ticks during a {end - start:.2f} s call"
 
 
 def test_the_docstring_example_runs():

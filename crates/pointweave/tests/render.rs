@@ -141,7 +141,19 @@ fn bad_input_is_refused_and_png_round_trips() {
     d.triangles.pop();
     d.cloud.positions[2] = Point3::new(f64::NAN, 0.0, 0.0);
     assert_eq!(render(&d, None, &RenderParams::default()).unwrap_err(), RenderError::NonFinite { point: 2 });
+    for radius in [0.0, -1.0, f64::NAN, 1e9] {
+        let p = RenderParams { point_radius: Some(radius), ..RenderParams::default() };
+        assert!(matches!(render(&d, None, &p), Err(RenderError::BadPointRadius { .. })), "{radius}");
+    }
+    // The largest splat on a small image is clipped to it (it used to loop over the whole brush).
     let one = Dataset::from_cloud(PointCloud::from_positions(vec![Point3::ONE]));
+    let p = RenderParams {
+        point_radius: Some(pointweave::render::MAX_POINT_RADIUS),
+        width: 40,
+        height: 30,
+        ..RenderParams::default()
+    };
+    assert_eq!(render(&one, None, &p).unwrap().1.covered_fraction, 1.0);
     let (img, report) = render(&one, None, &params(View::Iso)).unwrap();
     assert!(report.covered_fraction > 0.0);
     let dir = tempfile::tempdir().unwrap();

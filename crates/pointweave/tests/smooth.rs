@@ -848,3 +848,19 @@ fn delaunay_stencils_smooth_a_cloud_with_mean_value_weights() {
     let (before, after) = (rms(&noisy.points), rms(&points_of(&r.x)));
     assert!(after < 0.6 * before, "radial rms {before} -> {after}");
 }
+
+/// A stencil of no neighbours (k = 0 for kNN, under 3 for Delaunay) is refused: its Laplacian
+/// is empty and every budget would "smooth" nothing.
+#[test]
+fn a_stencil_without_neighbours_is_refused() {
+    use pointweave::laplacian::WeightKind;
+    use pointweave::smooth::{cloud_laplacian, CloudStencil};
+    let points = pointweave_testkit::shapes::sphere(300, 1.0, 3).points;
+    for stencil in [CloudStencil::Knn { k: 0 }, CloudStencil::Delaunay { k: 2 }] {
+        let kind =
+            if matches!(stencil, CloudStencil::Knn { .. }) { WeightKind::Reciprocal } else { WeightKind::MeanValue };
+        let e = cloud_laplacian(&points, stencil, kind).err().expect("refused").to_string();
+        assert!(e.contains("needs k of at least"), "{e}");
+    }
+    assert!(cloud_laplacian(&points, CloudStencil::Knn { k: 1 }, WeightKind::Reciprocal).is_ok());
+}

@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
-use pointweave::render::{render, write_png, Overlay, RenderParams, Shading, View};
+use pointweave::render::{render, write_png, Overlay, RenderParams, Shading, View, MAX_POINT_RADIUS};
 use pointweave::{Point3, Polyline};
 use serde_json::json;
 
@@ -58,10 +58,7 @@ pub struct RenderArgs {
 }
 
 fn parse_view(s: &str) -> Result<View, String> {
-    View::NAMES.iter().find(|(name, _)| *name == s).map(|&(_, v)| v).ok_or_else(|| {
-        let names: Vec<&str> = View::NAMES.iter().map(|(n, _)| *n).collect();
-        format!("unknown view `{s}` (one of {})", names.join(", "))
-    })
+    View::from_name(s).ok_or_else(|| format!("unknown view `{s}` (one of {})", View::names()))
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -112,8 +109,8 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         crate::usage_bail!("the output of render is a PNG image: name it OUT.png, got {}", args.output.display());
     }
     if let Some(r) = args.point_size {
-        if !(r.is_finite() && r > 0.0 && r <= 64.0) {
-            crate::usage_bail!("--point-size must be a radius in pixels, 0 to 64, got {r}");
+        if !(r > 0.0 && r <= MAX_POINT_RADIUS) {
+            crate::usage_bail!("--point-size must be a radius in pixels, 0 to {MAX_POINT_RADIUS}, got {r}");
         }
     }
     let mut timings = Timings::default();

@@ -35,6 +35,16 @@ impl View {
         ("right", View::Right),
     ];
 
+    /// The view of a name in [`View::NAMES`].
+    pub fn from_name(name: &str) -> Option<View> {
+        View::NAMES.iter().find(|(n, _)| *n == name).map(|&(_, v)| v)
+    }
+
+    /// The names of [`View::NAMES`], comma-separated (for messages).
+    pub fn names() -> String {
+        View::NAMES.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+    }
+
     /// The direction the camera looks along and the up direction.
     fn axes(self) -> (Vector3, Vector3) {
         match self {

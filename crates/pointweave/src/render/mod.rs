@@ -100,6 +100,12 @@ pub enum RenderError {
         /// Height asked for.
         height: u32,
     },
+    /// A splat radius that is not a positive number of at most [`MAX_POINT_RADIUS`] pixels.
+    #[error("point radius {radius} px: it must be more than 0 and at most {MAX_POINT_RADIUS} pixels")]
+    BadPointRadius {
+        /// The radius asked for.
+        radius: f64,
+    },
     /// Nothing to draw.
     #[error("nothing to draw: the input has no points")]
     NoPoints,
@@ -153,6 +159,9 @@ pub struct RenderReport {
     pub covered_fraction: f64,
 }
 
+/// The largest splat radius accepted, pixels.
+pub const MAX_POINT_RADIUS: f64 = 64.0;
+
 const FRONT: [f64; 3] = [0.70, 0.78, 0.93];
 const BACK: [f64; 3] = [0.95, 0.62, 0.38];
 const CURVE: Rgb = [30, 60, 160];
@@ -186,6 +195,11 @@ pub fn render(
     let (w, h) = (params.width, params.height);
     if !(1..=16384).contains(&w) || !(1..=16384).contains(&h) {
         return Err(RenderError::BadSize { width: w, height: h });
+    }
+    if let Some(radius) = params.point_radius {
+        if !(radius > 0.0 && radius <= MAX_POINT_RADIUS) {
+            return Err(RenderError::BadPointRadius { radius });
+        }
     }
     let pts = &data.cloud.positions;
     if pts.is_empty() {

@@ -85,8 +85,8 @@ impl Canvas {
             let t = s as f64 / steps as f64;
             let (x, y, d) = (a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), a.depth + t * (b.depth - a.depth));
             let (cx, cy) = (x.floor() as i64, y.floor() as i64);
-            for dy in -reach..=reach {
-                for dx in -reach..=reach {
+            for dy in self.span(cy, reach, self.height) {
+                for dx in self.span(cx, reach, self.width) {
                     let (px, py) = (cx + dx, cy + dy);
                     let (ex, ey) = (px as f64 + 0.5 - x, py as f64 + 0.5 - y);
                     if ex * ex + ey * ey <= r * r {
@@ -97,12 +97,18 @@ impl Canvas {
         }
     }
 
+    /// The offsets `-reach..=reach` around `centre` that land inside `0..size`: brushes larger
+    /// than the image cost the image, not the brush.
+    fn span(&self, centre: i64, reach: i64, size: u32) -> std::ops::RangeInclusive<i64> {
+        (-reach).max(-centre)..=reach.min(i64::from(size) - 1 - centre)
+    }
+
     /// A round splat of `radius` pixels.
     pub fn splat(&mut self, p: Projected, radius: f64, color: Rgb) {
         let reach = radius.ceil() as i64;
         let (cx, cy) = (p.x.floor() as i64, p.y.floor() as i64);
-        for dy in -reach..=reach {
-            for dx in -reach..=reach {
+        for dy in self.span(cy, reach, self.height) {
+            for dx in self.span(cx, reach, self.width) {
                 let (ex, ey) = ((cx + dx) as f64 + 0.5 - p.x, (cy + dy) as f64 + 0.5 - p.y);
                 if ex * ex + ey * ey <= radius * radius {
                     self.fragment(cx + dx, cy + dy, p.depth, 0.0, color);

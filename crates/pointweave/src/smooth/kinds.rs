@@ -139,6 +139,11 @@ pub fn cloud_laplacian(
         }
         CloudStencil::Delaunay { k } => k,
     };
+    let least = if matches!(stencil, CloudStencil::Delaunay { .. }) { 3 } else { 1 };
+    if k < least {
+        // k = 0 would give an empty Laplacian: every λ "smooths" nothing, silently.
+        return Err(SmoothError::Input(format!("the stencil needs k of at least {least} neighbours, got {k}")));
+    }
     let welded = weld_duplicates(&TriMesh { vertices: points.to_vec(), triangles: Vec::new() }, WeldRule::Exact)
         .expect("no triangles to check");
     let unique = &welded.mesh.vertices;
