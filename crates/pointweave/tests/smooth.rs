@@ -859,7 +859,8 @@ fn a_stencil_without_neighbours_is_refused() {
     for stencil in [CloudStencil::Knn { k: 0 }, CloudStencil::Delaunay { k: 2 }] {
         let kind =
             if matches!(stencil, CloudStencil::Knn { .. }) { WeightKind::Reciprocal } else { WeightKind::MeanValue };
-        let e = cloud_laplacian(&points, stencil, kind).err().expect("refused").to_string();
+        let Err(e) = cloud_laplacian(&points, stencil, kind) else { panic!("{stencil:?} was accepted") };
+        let e = e.to_string();
         assert!(e.contains("needs k of at least"), "{e}");
     }
     assert!(cloud_laplacian(&points, CloudStencil::Knn { k: 1 }, WeightKind::Reciprocal).is_ok());
