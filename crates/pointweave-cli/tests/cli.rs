@@ -819,3 +819,174 @@ fn average_of_identical_clouds_is_smoothing_with_half_the_lambda() {
     assert_eq!(o.status.code(), Some(2));
     assert!(!dir.path().join("x.ply").exists());
 }
+
+/// Issue 8: `smooth --fixed FILE` holds the listed input points bit for bit (with
+/// --fixed-boundary, the union), also through a cloud's merged duplicates; the rest moves.
+#[test]
+fn smooth_holds_fixed_points_exactly_and_maps_them_through_duplicates() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let json = |o: &Output| -> serde_json::Value {
+        assert!(o.status.success(), "{}", stderr(o));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    // A noisy sphere with one exact duplicate appended: point 3000 is a copy of point 7, and the
+    // two are one graph vertex.
+    let mut points = shapes::add_noise(&shapes::sphere(3000, 1.0, 21), 0.01, 22).points;
+    points.push(points[7]);
+    write_xyz(&dir.path().join("dup.xyz"), &points);
+    let input = pointweave::io::read(Path::new(&d("dup.xyz"))).unwrap().cloud.positions;
+    std::fs::write(d("fixed.txt"), "# held points\n3000\n  12 500\t40 # the fourth\n\n500\n").unwrap();
+    let r = json(&run(&[
+        "smooth",
+        &d("dup.xyz"),
+        "-o",
+        &d("held.xyz"),
+        "--lambda",
+        "5",
+        "--fixed",
+        &d("fixed.txt"),
+        "--json",
+    ]));
+    assert_eq!(r["fixed_points"], 5, "3000 and its copy 7, 12, 500, 40: {r}");
+    assert_eq!(r["fixed"], 4, "graph vertices: {r}");
+    assert_eq!(r["data_weights"], false);
+    let out = pointweave::io::read(Path::new(&d("held.xyz"))).unwrap().cloud.positions;
+    assert_eq!(out.len(), input.len());
+    for i in [7, 12, 40, 500, 3000] {
+        assert_eq!(out[i], input[i], "point {i} is held");
+    }
+    let moved = out.iter().zip(&input).filter(|(a, b)| a != b).count();
+    assert!(moved >= input.len() - 5, "only the held points stay: {moved} moved");
+    // Without --fixed nothing is held.
+    let r = json(&run(&["smooth", &d("dup.xyz"), "-o", &d("free.xyz"), "--lambda", "5", "--json"]));
+    assert_eq!((r["fixed_points"].as_u64(), r["fixed"].as_u64()), (Some(0), Some(0)));
+    let free = pointweave::io::read(Path::new(&d("free.xyz"))).unwrap().cloud.positions;
+    assert_ne!(free[12], input[12]);
+    // A mesh: --fixed and --fixed-boundary hold the union (one listed vertex is on the boundary).
+    let patch = repo_file("testdata/patch-20.off");
+    let mesh_in = pointweave::io::read(&patch).unwrap();
+    let mesh = pointweave::TriMesh { vertices: mesh_in.cloud.positions.clone(), triangles: mesh_in.triangles.clone() };
+    let boundary: Vec<u32> =
+        pointweave::mesh::boundary_loops(&mesh).unwrap().into_iter().flat_map(|l| l.indices).collect();
+    let interior: Vec<u32> = (0..mesh.vertices.len() as u32).filter(|v| !boundary.contains(v)).take(3).collect();
+    assert_eq!(interior.len(), 3);
+    std::fs::write(d("mesh-fixed.txt"), format!("{} {} {}\n{}\n", interior[0], interior[1], interior[2], boundary[0]))
+        .unwrap();
+    let r = json(&run(&[
+        "smooth",
+        patch.to_str().unwrap(),
+        "-o",
+        &d("mesh.off"),
+        "--lambda",
+        "5",
+        "--fixed-boundary",
+        "--fixed",
+        &d("mesh-fixed.txt"),
+        "--json",
+    ]));
+    assert_eq!(r["fixed_points"].as_u64(), Some(boundary.len() as u64 + 3), "{r}");
+    let out = pointweave::io::read(Path::new(&d("mesh.off"))).unwrap();
+    assert_eq!(out.triangles, mesh_in.triangles);
+    for &v in boundary.iter().chain(&interior) {
+        assert_eq!(out.cloud.positions[v as usize], mesh_in.cloud.positions[v as usize], "vertex {v}");
+    }
+    let moved = out.cloud.positions.iter().zip(&mesh_in.cloud.positions).filter(|(a, b)| a != b).count();
+    assert_eq!(moved, mesh.vertices.len() - boundary.len() - 3);
+}
+
+/// Issue 8: `smooth --data-weights FILE` multiplies each point's data term by ω_i²: a point of
+/// weight 1000 stays far closer to its input than with uniform weights, and a file of ones is
+/// no file at all.
+#[test]
+fn smooth_data_weights_pull_a_heavy_point_to_its_data() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let json = |o: &Output| -> serde_json::Value {
+        assert!(o.status.success(), "{}", stderr(o));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let n = 3000;
+    let noisy = shapes::add_noise(&shapes::sphere(n, 1.0, 31), 0.01, 32);
+    write_xyz(&dir.path().join("noisy.xyz"), &noisy.points);
+    let input = pointweave::io::read(Path::new(&d("noisy.xyz"))).unwrap().cloud.positions;
+    let heavy = 1234;
+    let weights: String = (0..n).map(|i| if i == heavy { "1000\n".to_string() } else { "1\n".to_string() }).collect();
+    std::fs::write(d("heavy.txt"), format!("# one weight per point\n{weights}")).unwrap();
+    std::fs::write(d("ones.txt"), "1\n".repeat(n)).unwrap();
+    let smooth = |extra: &[&str], out: &str| {
+        let (input, out) = (d("noisy.xyz"), d(out));
+        let mut a = vec!["smooth", &input, "-o", &out, "--lambda", "5", "--json"];
+        a.extend_from_slice(extra);
+        let r = json(&run(&a));
+        (r, pointweave::io::read(Path::new(&out)).unwrap().cloud.positions)
+    };
+    let (r, uniform) = smooth(&[], "uniform.xyz");
+    assert_eq!(r["data_weights"], false);
+    let (r, weighted) = smooth(&["--data-weights", &d("heavy.txt")], "heavy.xyz");
+    assert_eq!(r["data_weights"], true);
+    let deviation = |x: &[pointweave::Point3], i: usize| (x[i] - input[i]).length();
+    let (free, held) = (deviation(&uniform, heavy), deviation(&weighted, heavy));
+    assert!(free > 1e-3, "uniform weights move the point ({free})");
+    assert!(held < 0.01 * free, "weight 1000: deviation {held}, uniform {free}");
+    // The other points barely notice one heavy neighbour.
+    let far = (0..n).filter(|&i| (input[i] - input[heavy]).length() > 0.3).collect::<Vec<_>>();
+    let (a, b): (f64, f64) =
+        far.iter().fold((0.0, 0.0), |(a, b), &i| (a + deviation(&uniform, i), b + deviation(&weighted, i)));
+    assert!((a / b - 1.0).abs() < 1e-3, "far points: {a} vs {b}");
+    // All ones: bit for bit the unweighted result.
+    smooth(&["--data-weights", &d("ones.txt")], "ones.xyz");
+    assert_eq!(std::fs::read(d("ones.xyz")).unwrap(), std::fs::read(d("uniform.xyz")).unwrap());
+}
+
+/// Issue 8: every malformed `--data-weights` or `--fixed` file is a one-line input error
+/// (exit 1) naming the line and the problem, and nothing is written.
+#[test]
+fn smooth_refuses_malformed_weight_and_fixed_files_naming_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let n = 500;
+    write_xyz(&dir.path().join("cloud.xyz"), &shapes::add_noise(&shapes::sphere(n, 1.0, 41), 0.01, 42).points);
+    let ones = |k: usize| "1\n".repeat(k);
+    let weight_cases: Vec<(String, String)> = vec![
+        (ones(n - 1), format!("line {}: the file ends after {} weights, but the input has {n} points", n - 1, n - 1)),
+        (format!("# weights\n{}", ones(n + 1)), format!("line {}: weight {} for an input of {n} points", n + 2, n + 1)),
+        ("# weights\n1\nabc\n".into(), "line 3: `abc` is not a number".into()),
+        ("1\n0\n".into(), "line 2: weight 0 is not positive".into()),
+        ("\n\n-2.5\n".into(), "line 3: weight -2.5 is not positive".into()),
+        ("1\n1\n1\ninf\n".into(), "line 4: weight inf is not finite".into()),
+        ("NaN # no\n".into(), "line 1: weight NaN is not finite".into()),
+        ("1 2\n".into(), "line 1: expected one weight per line, found 2 fields".into()),
+        ("1\n1e200\n".into(), "line 2: weight 1e200 is out of range".into()),
+        ("1\n1e-200\n".into(), "line 2: weight 1e-200 is out of range".into()),
+        ("".into(), format!("line 1: the file ends after 0 weights, but the input has {n} points")),
+    ];
+    let fixed_cases: Vec<(String, String)> = vec![
+        ("1 2\nx\n".into(), "line 2: `x` is not a point index".into()),
+        ("# fixed\n\n-3\n".into(), "line 3: index -3 is negative".into()),
+        (
+            format!("0\n{n}\n"),
+            format!("line 2: index {n} is out of range: the input has {n} points, numbered 0 to {}", n - 1),
+        ),
+        ("1.5\n".into(), "line 1: `1.5` is not a point index".into()),
+        ("7 99999999999\n".into(), "line 1: index 99999999999 is out of range".into()),
+    ];
+    let fresh = tempfile::tempdir().unwrap();
+    let out = fresh.path().join("out.xyz");
+    let out = out.to_str().unwrap();
+    for (flag, cases) in [("--data-weights", weight_cases), ("--fixed", fixed_cases)] {
+        for (k, (content, needle)) in cases.iter().enumerate() {
+            let file = d(&format!("case{k}.txt"));
+            std::fs::write(&file, content).unwrap();
+            let o = run(&["smooth", &d("cloud.xyz"), "-o", out, "--lambda", "1", flag, &file]);
+            assert_input_error(&o, &format!("{file}: {needle}"));
+            assert_dir_holds_only(fresh.path(), &[]);
+        }
+    }
+    // A file that cannot be read is named too.
+    let missing = d("missing.txt");
+    for flag in ["--data-weights", "--fixed"] {
+        assert_input_error(&run(&["smooth", &d("cloud.xyz"), "-o", out, flag, &missing]), &missing);
+        assert_dir_holds_only(fresh.path(), &[]);
+    }
+}

@@ -1,5 +1,6 @@
 //! `pointweave smooth IN -o OUT [--sigma auto|S | --sse S | --lambda L | --max-deviation E]
-//! [--laplacian isotropic|feature] [--weights …] [--k K] [--fixed-boundary] [--shared-junctions]`:
+//! [--laplacian isotropic|feature] [--weights …] [--k K] [--fixed-boundary] [--fixed FILE]
+//! [--data-weights FILE] [--shared-junctions]`:
 //! Tikhonov smoothing on the generalized Laplacian within a stated deviation budget (thesis
 //! chapter 9), for point clouds, meshes (faces kept), OBJ polylines and curve networks, and
 //! one-column signals (`.csv`/`.txt`/`.dat` with one value per line).
@@ -12,10 +13,16 @@
 //! Normals: a cloud's normals are re-estimated on the smoothed points (PCA over 16 neighbours)
 //! and flipped to agree with the input's; a mesh's become the area-weighted normals of its
 //! smoothed faces. Colours and all other attributes are kept.
+//!
+//! `--fixed` and `--data-weights` name input points (0-based, in file order). A cloud's exact
+//! duplicates are smoothed as one graph vertex (`pointweave::smooth::kinds`): an index is mapped
+//! to its vertex, so holding one copy holds every copy, and the weights of the copies combine to
+//! `ω = √(Σ ω_i²)` (their data terms add up, the copies having one position).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
+use pointweave::io::IoError;
 use pointweave::laplacian::WeightKind;
 use pointweave::progress::Progress;
 use pointweave::smooth::kinds::{columns, points_of};
@@ -108,6 +115,22 @@ pub struct SmoothArgs {
     /// Meshes: keep the boundary vertices where they are.
     #[arg(long)]
     pub fixed_boundary: bool,
+    /// Hold the input points listed in FILE exactly where they are (0-based indices).
+    ///
+    /// FILE is text: 0-based input point indices, one per line or whitespace separated, `#`
+    /// comments ignored. These are Dirichlet points: not smoothed, bit for bit their input
+    /// position in the output. With --fixed-boundary both sets are held. A cloud's exact
+    /// duplicates move as one: holding one copy holds them all.
+    #[arg(long, value_name = "FILE")]
+    pub fixed: Option<PathBuf>,
+    /// Per-point data weights ω_i from FILE (one per input point and line).
+    ///
+    /// FILE is text: one positive finite number per input point, in input order, one per line
+    /// (`#` comments and blank lines ignored). The data term becomes Σ ω_i² ‖x_i − p_i‖²: a
+    /// heavier point stays closer to its input. Budgets count the weighted deviation (--sse
+    /// the weighted SSE; --sigma's target becomes c·σ²·Σ ω_i² over the free points).
+    #[arg(long, value_name = "FILE")]
+    pub data_weights: Option<PathBuf>,
     /// Curve networks: smooth the junctions too (by default they stay fixed).
     #[arg(long)]
     pub shared_junctions: bool,
@@ -205,6 +228,155 @@ fn cloud_normals(points: &[Point3], old: &[Vector3]) -> anyhow::Result<Vec<Vecto
     Ok(pca.normals.iter().zip(old).map(|(&n, &o)| if n.dot(o) < 0.0 { -n } else { n }).collect())
 }
 
+/// The non-empty lines of a text file with their 1-based numbers, `#` comments cut off and
+/// whitespace trimmed, and the number of lines.
+fn content_lines(path: &Path, bytes: &[u8]) -> Result<(Vec<(usize, String)>, usize), IoError> {
+    // A final line end does not start another line.
+    let body = bytes.strip_suffix(b"\n").unwrap_or(bytes);
+    let mut out = Vec::new();
+    let mut count = 0;
+    for (i, raw) in body.split(|&b| b == b'\n').enumerate() {
+        count = i + 1;
+        let text = std::str::from_utf8(raw)
+            .map_err(|_| IoError::malformed(path, format!("line {count}"), "not UTF-8 text"))?;
+        let text = text.split('#').next().unwrap_or("").trim();
+        if !text.is_empty() {
+            out.push((count, text.to_string()));
+        }
+    }
+    Ok((out, count))
+}
+
+/// A `--data-weights` file: each weight with its line, and the number of lines.
+type WeightsFile = (Vec<(f64, usize)>, usize);
+
+/// Parses a `--data-weights` file: one positive finite weight per line whose square is a
+/// positive finite number too (the solver works with `ω²`).
+fn parse_weights(path: &Path) -> Result<WeightsFile, IoError> {
+    let bytes = std::fs::read(path).map_err(|e| IoError::os(path, e))?;
+    let (lines, count) = content_lines(path, &bytes)?;
+    let mut weights = Vec::with_capacity(lines.len());
+    for (line, text) in lines {
+        let bad = |message: String| IoError::malformed(path, format!("line {line}"), message);
+        let fields: Vec<&str> = text.split_whitespace().collect();
+        if fields.len() != 1 {
+            return Err(bad(format!("expected one weight per line, found {} fields", fields.len())));
+        }
+        let token = fields[0];
+        let w: f64 = token.parse().map_err(|_| bad(format!("`{token}` is not a number")))?;
+        if !w.is_finite() {
+            return Err(bad(format!("weight {token} is not finite")));
+        }
+        if w <= 0.0 {
+            return Err(bad(format!("weight {token} is not positive (data weights must be positive and finite)")));
+        }
+        let w2 = w * w;
+        if !(w2.is_finite() && w2 > 0.0) {
+            return Err(bad(format!("weight {token} is out of range (its square must be a positive finite number)")));
+        }
+        weights.push((w, line));
+    }
+    Ok((weights, count))
+}
+
+/// The weights of a `--data-weights` file, one per input point (`n` of them).
+fn check_weights(path: &Path, file: WeightsFile, n: usize, noun: &str) -> Result<Vec<f64>, IoError> {
+    let (weights, lines) = file;
+    if let Some(&(_, line)) = weights.get(n) {
+        return Err(IoError::malformed(
+            path,
+            format!("line {line}"),
+            format!("weight {} for an input of {n} {noun} (give one weight per input point)", n + 1),
+        ));
+    }
+    if weights.len() < n {
+        return Err(IoError::malformed(
+            path,
+            format!("line {}", lines.max(1)),
+            format!(
+                "the file ends after {} weights, but the input has {n} {noun} (give one weight per input point)",
+                weights.len()
+            ),
+        ));
+    }
+    Ok(weights.into_iter().map(|(w, _)| w).collect())
+}
+
+/// Parses a `--fixed` file: 0-based point indices, whitespace separated, each with its line.
+fn parse_fixed(path: &Path) -> Result<Vec<(u64, usize)>, IoError> {
+    let bytes = std::fs::read(path).map_err(|e| IoError::os(path, e))?;
+    let (lines, _) = content_lines(path, &bytes)?;
+    let mut indices = Vec::new();
+    for (line, text) in lines {
+        for token in text.split_whitespace() {
+            let i = token.parse::<u64>().map_err(|_| {
+                let message = if token.parse::<i64>().is_ok() {
+                    format!("index {token} is negative (indices are 0-based)")
+                } else {
+                    format!("`{token}` is not a point index (a non-negative integer)")
+                };
+                IoError::malformed(path, format!("line {line}"), message)
+            })?;
+            indices.push((i, line));
+        }
+    }
+    Ok(indices)
+}
+
+/// The indices of a `--fixed` file, each below the number of input points `n`.
+fn check_fixed(path: &Path, indices: Vec<(u64, usize)>, n: usize, noun: &str) -> Result<Vec<u32>, IoError> {
+    indices
+        .into_iter()
+        .map(|(i, line)| match u32::try_from(i) {
+            Ok(v) if (v as usize) < n => Ok(v),
+            _ => Err(IoError::malformed(
+                path,
+                format!("line {line}"),
+                format!("index {i} is out of range: the input has {n} {noun}, numbered 0 to {}", n.saturating_sub(1)),
+            )),
+        })
+        .collect()
+}
+
+/// Holds the input points `fixed` (besides the graph's own fixed points) and gives the input
+/// points the data weights `weights`, through the graph's merging of a cloud's duplicates
+/// (module docs).
+fn hold_and_weigh(graph: &mut SmoothingGraph, fixed: &[u32], weights: Option<&[f64]>) {
+    if !fixed.is_empty() {
+        let vertices: Vec<u32> = match &graph.vertex_of {
+            None => fixed.to_vec(),
+            Some(of) => fixed.iter().map(|&i| of[i as usize]).collect(),
+        };
+        graph.fixed.extend(vertices);
+        graph.fixed.sort_unstable();
+        graph.fixed.dedup();
+    }
+    if let Some(w) = weights {
+        graph.weights = Some(match &graph.vertex_of {
+            None => w.to_vec(),
+            Some(of) => {
+                let mut w2 = vec![0.0; graph.laplacian.rows()];
+                for (&v, &wi) in of.iter().zip(w) {
+                    w2[v as usize] += wi * wi;
+                }
+                w2.into_iter().map(f64::sqrt).collect()
+            }
+        });
+    }
+}
+
+/// The number of input points the graph holds fixed (every copy of a fixed duplicate).
+fn held_input_points(graph: &SmoothingGraph, points: usize) -> usize {
+    let mut held = vec![false; graph.laplacian.rows()];
+    for &v in &graph.fixed {
+        held[v as usize] = true;
+    }
+    match &graph.vertex_of {
+        None => held.iter().filter(|&&h| h).count(),
+        Some(of) => of.iter().take(points).filter(|&&v| held[v as usize]).count(),
+    }
+}
+
 /// Runs `smooth`.
 ///
 /// # Errors
@@ -218,6 +390,10 @@ pub fn run(args: SmoothArgs) -> anyhow::Result<()> {
         pointweave::io::Format::from_path(&args.output.output)?;
     }
     let name = args.input.display().to_string();
+    // The point files are parsed before the input is read (their indices and count are checked
+    // against it once read).
+    let weights_file = args.data_weights.as_deref().map(parse_weights).transpose()?;
+    let fixed_file = args.fixed.as_deref().map(parse_fixed).transpose()?;
     let mut timings = Timings::default();
     let bar = Bar::new(args.common.show_progress());
     // Read.
@@ -246,6 +422,20 @@ pub fn run(args: SmoothArgs) -> anyhow::Result<()> {
     if kind == Kind::Signal && args.laplacian == LaplacianArg::Feature {
         crate::usage_bail!("--laplacian feature needs a curve or surface (normals or tangents); a signal has neither");
     }
+    let points = match (&dataset, &signal) {
+        (_, Some(v)) => v.len(),
+        (Some(d), _) => d.cloud.positions.len(),
+        _ => unreachable!("one of the two was read"),
+    };
+    let noun = if kind == Kind::Signal { "samples" } else { "points" };
+    let data_weights = match (weights_file, &args.data_weights) {
+        (Some(file), Some(path)) => Some(check_weights(path, file, points, noun)?),
+        _ => None,
+    };
+    let fixed_input = match (fixed_file, &args.fixed) {
+        (Some(indices), Some(path)) => check_fixed(path, indices, points, noun)?,
+        _ => Vec::new(),
+    };
     // The Laplacian.
     bar.start("laplacian", 0);
     let planar = dataset.as_ref().is_some_and(|d| {
@@ -277,6 +467,8 @@ pub fn run(args: SmoothArgs) -> anyhow::Result<()> {
     });
     bar.finish();
     let mut graph = graph.map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+    hold_and_weigh(&mut graph, &fixed_input, data_weights.as_deref());
+    let held = held_input_points(&graph, points);
     let full: Vec<Vec<f64>> = match (&dataset, &signal) {
         (_, Some(v)) => vec![v.clone()],
         (Some(d), _) => {
@@ -355,6 +547,8 @@ pub fn run(args: SmoothArgs) -> anyhow::Result<()> {
         "dimensions": data.len(),
         "shape_dimension": graph.shape_dim,
         "fixed": graph.fixed.len(),
+        "fixed_points": held,
+        "data_weights": data_weights.is_some(),
         "border_points": graph.unsmoothed,
         "laplacian": match args.laplacian { LaplacianArg::Isotropic => "isotropic", LaplacianArg::Feature => "feature" },
         "weights": weights.name(),
@@ -396,6 +590,9 @@ pub fn run(args: SmoothArgs) -> anyhow::Result<()> {
         result.roughness_before,
         result.roughness_after
     )];
+    if args.fixed.is_some() {
+        summary.push(format!("{held} {noun} held fixed"));
+    }
     if let Some(e) = &result.noise {
         summary.push(format!("estimated noise σ = {:.4e} (from {} normal residuals)", e.sigma, e.samples));
     }
