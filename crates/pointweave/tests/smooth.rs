@@ -610,6 +610,48 @@ fn cg_and_cholesky_agree() {
 }
 
 #[test]
+fn multigrid_cg_agrees_with_cholesky_with_weights_fixed_points_and_a_reweighting() {
+    let noisy = add_noise(&sphere(8000, 1.0, 31), 0.01, 32);
+    let g = cloud_laplacian(&noisy.points, CloudStencil::default(), WeightKind::Reciprocal).unwrap();
+    let data = columns(&noisy.points);
+    let mut rng = Rng::new(33);
+    let weights: Vec<f64> = (0..noisy.points.len()).map(|_| 0.5 + rng.uniform()).collect();
+    let fixed = FixedPoints { indices: (0..8000).step_by(97).collect(), values: None };
+    let options = |solver| TikhonovOptions {
+        solver,
+        weights: Some(weights.clone()),
+        fixed: fixed.clone(),
+        morton: true,
+        ..Default::default()
+    };
+    let mut mg = TikhonovSolver::new(&g.laplacian, &data, &options(SmoothSolver::Multigrid)).unwrap();
+    let mut chol = TikhonovSolver::new(&g.laplacian, &data, &options(SmoothSolver::Cholesky)).unwrap();
+    let check = |mg: &mut TikhonovSolver, chol: &mut TikhonovSolver, lambda: f64| {
+        let a = mg.solve(lambda).unwrap();
+        let b = chol.solve(lambda).unwrap();
+        assert_eq!(a.method, SolveMethod::MultigridConjugateGradient);
+        let worst = (0..3)
+            .flat_map(|c| a.x[c].iter().zip(&b.x[c]).map(|(x, y)| (x - y).abs()).collect::<Vec<_>>())
+            .fold(0.0f64, f64::max);
+        assert!(worst < 1e-7, "λ {lambda}: max difference {worst}");
+        assert!((a.sse / b.sse - 1.0).abs() < 1e-8);
+        for &i in &fixed.indices {
+            assert_eq!(a.x[0][i as usize], data[0][i as usize]);
+        }
+    };
+    for lambda in [10.0, 3000.0] {
+        check(&mut mg, &mut chol, lambda);
+    }
+    // New data weights keep the hierarchy's aggregates and re-form its coarse weight matrices.
+    let heavier: Vec<f64> =
+        weights.iter().enumerate().map(|(i, w)| w * w * if i % 5 == 0 { 9.0 } else { 1.0 }).collect();
+    mg.set_weights2(&heavier).unwrap();
+    chol.set_weights2(&heavier).unwrap();
+    check(&mut mg, &mut chol, 3000.0);
+    assert!(mg.multigrid_sizes().is_some_and(|s| s.len() >= 2 && s[1] < s[0] / 3));
+}
+
+#[test]
 fn results_do_not_depend_on_the_thread_count() {
     let noisy = add_noise(&sphere(3000, 1.0, 29), 0.01, 30);
     let run = |threads: usize| {

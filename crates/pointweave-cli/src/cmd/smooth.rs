@@ -81,6 +81,8 @@ pub enum SolverArg {
     Cholesky,
     /// Always Jacobi-preconditioned conjugate gradients.
     Cg,
+    /// Always conjugate gradients preconditioned by smoothed-aggregation multigrid.
+    Multigrid,
 }
 
 /// Arguments of `smooth`.
@@ -494,6 +496,7 @@ pub fn run(args: SmoothArgs) -> anyhow::Result<()> {
         SolverArg::Auto => SmoothSolver::Auto,
         SolverArg::Cholesky => SmoothSolver::Cholesky,
         SolverArg::Cg => SmoothSolver::ConjugateGradient,
+        SolverArg::Multigrid => SmoothSolver::Multigrid,
     };
     let mut params = graph.smooth_params(budget);
     params.options.solver = solver;

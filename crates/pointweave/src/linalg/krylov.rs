@@ -51,7 +51,7 @@ pub struct IterativeSolution {
     pub breakdown: Option<&'static str>,
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     let partial: Vec<f64> = a
         .par_chunks(DOT_CHUNK)
         .zip(b.par_chunks(DOT_CHUNK))
@@ -65,7 +65,7 @@ pub(crate) fn norm(a: &[f64]) -> f64 {
 }
 
 /// `y += alpha x`.
-fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
+pub(crate) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     y.par_iter_mut().zip(x).with_min_len(DOT_CHUNK).for_each(|(yi, xi)| *yi += alpha * xi);
 }
 
@@ -164,6 +164,43 @@ pub fn conjugate_gradient(a: &CsrMatrix, b: &[f64], x0: Option<&[f64]>, params: 
     finish(a, b, x, max_iterations, params.tolerance, Some("iteration limit"))
 }
 
+/// A symmetric positive definite approximation `B ≈ A⁻¹` that conjugate gradients apply to each
+/// residual. It must be deterministic (the same bits for any thread count).
+pub trait Preconditioner: Sync {
+    /// `z = B r`.
+    fn apply(&self, r: &[f64]) -> Vec<f64>;
+
+    /// `z_c = B r_c` for several residuals at once (one pass over the matrices for all of them
+    /// where the preconditioner can fuse them).
+    fn apply_block(&self, rs: &[&[f64]]) -> Vec<Vec<f64>> {
+        rs.iter().map(|r| self.apply(r)).collect()
+    }
+}
+
+/// The Jacobi preconditioner `B = diag(A)⁻¹`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Jacobi {
+    inv_diag: Vec<f64>,
+}
+
+impl Jacobi {
+    /// The inverse diagonal of `a`, or the first row without a usable (nonzero, finite) one.
+    ///
+    /// # Errors
+    /// The row index.
+    pub fn new(a: &CsrMatrix) -> Result<Self, usize> {
+        inverse_diagonal(a).map(|inv_diag| Jacobi { inv_diag })
+    }
+}
+
+impl Preconditioner for Jacobi {
+    fn apply(&self, r: &[f64]) -> Vec<f64> {
+        let mut z = vec![0.0; r.len()];
+        z.par_iter_mut().zip(r).zip(&self.inv_diag).with_min_len(DOT_CHUNK).for_each(|((zi, ri), di)| *zi = ri * di);
+        z
+    }
+}
+
 /// [`conjugate_gradient`] for several right-hand sides at once: the same recurrences, one per
 /// column, with the products `A p` of all unconverged columns fused into one pass over the
 /// matrix ([`CsrMatrix::mul_vecs`]); a column stops when it converges. For a memory-bound
@@ -178,46 +215,102 @@ pub fn conjugate_gradient_block(
     x0: Option<&[&[f64]]>,
     params: &IterativeParams,
 ) -> Vec<IterativeSolution> {
+    let n = a.rows();
+    assert!(a.cols == n, "dimensions");
+    match Jacobi::new(a) {
+        Ok(jacobi) => preconditioned_conjugate_gradient_block(a, rhs, x0, params, &jacobi),
+        Err(_) => rhs
+            .iter()
+            .enumerate()
+            .map(|(c, b)| {
+                let x = x0.map_or_else(|| vec![0.0; n], |x| x[c].to_vec());
+                finish(a, b, x, 0, params.tolerance, Some("zero diagonal entry"))
+            })
+            .collect(),
+    }
+}
+
+/// A square linear map applied to several vectors at once: a [`CsrMatrix`], or a product form
+/// such as `Ω² + λ LᵀL` applied through `L` without forming the product.
+pub trait LinearOperator: Sync {
+    /// The size `n` of the `n × n` map.
+    fn size(&self) -> usize;
+
+    /// `y_c = A x_c` for every vector (deterministic for any thread count).
+    fn apply_block(&self, xs: &[&[f64]]) -> Vec<Vec<f64>>;
+}
+
+impl LinearOperator for CsrMatrix {
+    fn size(&self) -> usize {
+        assert_eq!(self.rows(), self.cols, "a square matrix");
+        self.rows()
+    }
+
+    fn apply_block(&self, xs: &[&[f64]]) -> Vec<Vec<f64>> {
+        self.mul_vecs(xs)
+    }
+}
+
+/// [`conjugate_gradient_block`] for any symmetric positive definite operator (for example the
+/// product form of chapter 9's normal equations) and any symmetric positive definite
+/// preconditioner (for example [`super::multigrid::Multigrid`]) instead of Jacobi's. The
+/// preconditioner is applied to all unconverged columns at once
+/// ([`Preconditioner::apply_block`]).
+///
+/// # Panics
+/// If the vector lengths differ from the operator's size (caller bugs).
+pub fn preconditioned_conjugate_gradient_block(
+    a: &dyn LinearOperator,
+    rhs: &[&[f64]],
+    x0: Option<&[&[f64]]>,
+    params: &IterativeParams,
+    preconditioner: &dyn Preconditioner,
+) -> Vec<IterativeSolution> {
     struct Column {
         x: Vec<f64>,
         r: Vec<f64>,
-        z: Vec<f64>,
         p: Vec<f64>,
         rz: f64,
         bn: f64,
         done: Option<(usize, Option<&'static str>)>,
     }
-    let mut finished: Vec<Option<IterativeSolution>> = vec![None; rhs.len()];
-    let mut columns: Vec<(usize, Column)> = Vec::new();
-    let mut inv_diag = Vec::new();
-    let mut max_iterations = 0;
-    for (c, b) in rhs.iter().enumerate() {
-        match start(a, b, x0.map(|x| x[c]), params) {
-            Err(done) => finished[c] = Some(done),
-            Ok((x, d, bn, limit)) => {
-                inv_diag = d;
-                max_iterations = limit;
-                let r = residual(a, &x, b);
-                let z: Vec<f64> = r.iter().zip(&inv_diag).map(|(ri, di)| ri * di).collect();
-                let rz = dot(&r, &z);
-                columns.push((c, Column { x, p: z.clone(), z, r, rz, bn, done: None }));
-            }
-        }
-    }
+    let n = a.size();
+    assert!(rhs.iter().all(|b| b.len() == n), "dimensions");
+    assert!(x0.is_none_or(|x| x.len() == rhs.len() && x.iter().all(|x| x.len() == n)), "dimensions");
+    let max_iterations = params.max_iterations.unwrap_or((2 * n).max(100));
+    let xs: Vec<Vec<f64>> = (0..rhs.len()).map(|c| x0.map_or_else(|| vec![0.0; n], |x| x[c].to_vec())).collect();
+    let axs = a.apply_block(&xs.iter().map(Vec::as_slice).collect::<Vec<_>>());
+    let rs: Vec<Vec<f64>> =
+        axs.into_iter().zip(rhs).map(|(ax, b)| b.iter().zip(&ax).map(|(b, ax)| b - ax).collect()).collect();
+    let zs = preconditioner.apply_block(&rs.iter().map(Vec::as_slice).collect::<Vec<_>>());
+    let mut columns: Vec<Column> = xs
+        .into_iter()
+        .zip(rs)
+        .zip(zs)
+        .zip(rhs)
+        .map(|(((x, r), z), b)| {
+            let bn = norm(b);
+            let rz = dot(&r, &z);
+            // b = 0: the solution is 0, whatever the guess.
+            let (x, done) = if bn == 0.0 { (vec![0.0; n], Some((0, None))) } else { (x, None) };
+            Column { x, r, p: z, rz, bn, done }
+        })
+        .collect();
     for it in 0..max_iterations {
-        for (_, col) in columns.iter_mut().filter(|(_, c)| c.done.is_none()) {
+        for col in columns.iter_mut().filter(|c| c.done.is_none()) {
             if norm(&col.r) <= params.tolerance * col.bn {
                 col.done = Some((it, None));
             }
         }
-        let active: Vec<usize> = (0..columns.len()).filter(|&k| columns[k].1.done.is_none()).collect();
+        let active: Vec<usize> = (0..columns.len()).filter(|&k| columns[k].done.is_none()).collect();
         if active.is_empty() {
             break;
         }
-        let ps: Vec<&[f64]> = active.iter().map(|&k| columns[k].1.p.as_slice()).collect();
-        let aps = a.mul_vecs(&ps);
+        let ps: Vec<&[f64]> = active.iter().map(|&k| columns[k].p.as_slice()).collect();
+        let aps = a.apply_block(&ps);
+        let mut stepped = Vec::with_capacity(active.len());
         for (&k, ap) in active.iter().zip(aps) {
-            let col = &mut columns[k].1;
+            let col = &mut columns[k];
             let pap = dot(&col.p, &ap);
             if pap <= 0.0 || !pap.is_finite() {
                 col.done = Some((it, Some("p·Ap ≤ 0: the matrix is not positive definite")));
@@ -226,24 +319,43 @@ pub fn conjugate_gradient_block(
             let alpha = col.rz / pap;
             axpy(alpha, &col.p, &mut col.x);
             axpy(-alpha, &ap, &mut col.r);
-            col.z
-                .par_iter_mut()
-                .zip(&col.r)
-                .zip(&inv_diag)
-                .with_min_len(DOT_CHUNK)
-                .for_each(|((zi, ri), di)| *zi = ri * di);
-            let rz_next = dot(&col.r, &col.z);
+            stepped.push(k);
+        }
+        let rs: Vec<&[f64]> = stepped.iter().map(|&k| columns[k].r.as_slice()).collect();
+        let zs = preconditioner.apply_block(&rs);
+        for (&k, z) in stepped.iter().zip(zs) {
+            let col = &mut columns[k];
+            let rz_next = dot(&col.r, &z);
+            if !(rz_next.is_finite() && rz_next >= 0.0) {
+                col.done = Some((it, Some("r·Br < 0: the preconditioner is not positive definite")));
+                continue;
+            }
             let beta = rz_next / col.rz;
             col.rz = rz_next;
-            let z = &col.z;
-            col.p.par_iter_mut().zip(z).with_min_len(DOT_CHUNK).for_each(|(pi, zi)| *pi = zi + beta * *pi);
+            col.p.par_iter_mut().zip(&z).with_min_len(DOT_CHUNK).for_each(|(pi, zi)| *pi = zi + beta * *pi);
         }
     }
-    for (c, col) in columns {
-        let (iterations, breakdown) = col.done.unwrap_or((max_iterations, Some("iteration limit")));
-        finished[c] = Some(finish(a, rhs[c], col.x, iterations, params.tolerance, breakdown));
-    }
-    finished.into_iter().map(|s| s.expect("every column finished")).collect()
+    // The true residuals of all columns, in one pass.
+    let xs: Vec<&[f64]> = columns.iter().map(|c| c.x.as_slice()).collect();
+    let axs = a.apply_block(&xs);
+    columns
+        .into_iter()
+        .zip(axs)
+        .zip(rhs)
+        .map(|((col, ax), b)| {
+            let (iterations, breakdown) = col.done.unwrap_or((max_iterations, Some("iteration limit")));
+            let rn = norm(&b.iter().zip(&ax).map(|(b, ax)| b - ax).collect::<Vec<_>>());
+            let relative_residual = if col.bn == 0.0 { rn } else { rn / col.bn };
+            let converged = relative_residual <= params.tolerance;
+            IterativeSolution {
+                x: col.x,
+                iterations,
+                relative_residual,
+                converged,
+                breakdown: if converged { None } else { breakdown },
+            }
+        })
+        .collect()
 }
 
 /// Solves `A x = b` for a general square `A` by BiCGSTAB (van der Vorst) with the Jacobi

@@ -7,6 +7,8 @@
 //!   which `laplacian` builds its matrices.
 //! * [`krylov`]: Jacobi-preconditioned conjugate gradients (SPD) and BiCGSTAB (nonsymmetric),
 //!   deterministic for any thread count, reporting iterations, residual and breakdowns.
+//! * [`multigrid`]: smoothed-aggregation multigrid for the family `B + λM` (built once, a
+//!   symmetric V-cycle per λ), the preconditioner of the smoothing chapter's large λ.
 //! * [`direct`]: sparse Cholesky (AMD ordering, reusable symbolic factor) and LU (COLAMD,
 //!   partial pivoting) through faer, the only file that names faer types.
 //! * [`solve`]: [`solve_sparse`], which picks among the four from the matrix (symmetry,
@@ -17,12 +19,17 @@ pub mod direct;
 pub mod eigen3;
 pub mod krylov;
 pub mod median;
+pub mod multigrid;
 pub mod solve;
 pub mod sparse;
 
 pub use direct::{Cholesky, CholeskySymbolic, DirectError, FillOrdering, LuFactor};
 pub use eigen3::{symmetric_eigen3, symmetric_eigen3_jacobi, symmetric_eigenvalues3, SymmetricEigen3};
-pub use krylov::{bicgstab, conjugate_gradient, conjugate_gradient_block, IterativeParams, IterativeSolution};
+pub use krylov::{
+    bicgstab, conjugate_gradient, conjugate_gradient_block, preconditioned_conjugate_gradient_block, IterativeParams,
+    IterativeSolution, Jacobi, LinearOperator, Preconditioner,
+};
 pub use median::median;
+pub use multigrid::{Multigrid, MultigridHierarchy, MultigridParams, SmootherBounds, CANDIDATE_STRENGTH};
 pub use solve::{solve_sparse, SolveError, SolverChoice, SolverParams, SolverReport, SparseSolution};
 pub use sparse::{CsrMatrix, SparseError};

@@ -253,6 +253,77 @@ impl CsrMatrix {
         (0..k).map(|c| (0..n).map(|i| flat[i * k + c]).collect()).collect()
     }
 
+    /// The product `A B` (`rows × other.cols`), rows in parallel: row `i` is
+    /// `Σ_k a_ik · (row k of B)`, accumulated in increasing `k`, so the bits do not depend on the
+    /// thread count (Gustavson's algorithm with a dense accumulator per thread).
+    ///
+    /// # Panics
+    /// If `cols != other.rows()` (a caller bug).
+    pub fn mul_mat(&self, other: &CsrMatrix) -> CsrMatrix {
+        assert_eq!(self.cols, other.rows(), "inner dimensions");
+        let n = other.cols;
+        let scratch = || (vec![0.0f64; n], vec![false; n], Vec::<u32>::new());
+        let built = CsrMatrix::try_from_row_fn(self.rows(), n, scratch, |(acc, seen, touched), i, row| {
+            touched.clear();
+            let (ks, aks) = self.row(i);
+            for (&k, &a_ik) in ks.iter().zip(aks) {
+                let (cols, vals) = other.row(k as usize);
+                for (&j, &v) in cols.iter().zip(vals) {
+                    if !seen[j as usize] {
+                        seen[j as usize] = true;
+                        touched.push(j);
+                    }
+                    acc[j as usize] += a_ik * v;
+                }
+            }
+            for &j in touched.iter() {
+                row.push((j, acc[j as usize]));
+                acc[j as usize] = 0.0;
+                seen[j as usize] = false;
+            }
+            Ok::<(), std::convert::Infallible>(())
+        });
+        match built {
+            Ok(m) => m.expect("columns are in range"),
+            Err(never) => match never {},
+        }
+    }
+
+    /// The square diagonal matrix with `diagonal` on its diagonal.
+    pub fn from_diagonal(diagonal: &[f64]) -> CsrMatrix {
+        let n = diagonal.len();
+        CsrMatrix { cols: n, offsets: (0..=n).collect(), indices: (0..n as u32).collect(), values: diagonal.to_vec() }
+    }
+
+    /// The diagonal entries (0 where none is stored).
+    pub fn diagonal(&self) -> Vec<f64> {
+        (0..self.rows()).map(|i| self.get(i, i)).collect()
+    }
+
+    /// `A + s B` on the union of both patterns (same shape; row by row merge).
+    ///
+    /// # Panics
+    /// If the shapes differ (a caller bug).
+    pub fn add_scaled(&self, s: f64, other: &CsrMatrix) -> CsrMatrix {
+        assert!(self.rows() == other.rows() && self.cols == other.cols, "shapes");
+        let built = CsrMatrix::try_from_row_fn(
+            self.rows(),
+            self.cols,
+            || (),
+            |_, i, row| {
+                let (ca, va) = self.row(i);
+                let (cb, vb) = other.row(i);
+                row.extend(ca.iter().copied().zip(va.iter().copied()));
+                row.extend(cb.iter().copied().zip(vb.iter().map(|v| s * v)));
+                Ok::<(), std::convert::Infallible>(())
+            },
+        );
+        match built {
+            Ok(m) => m.expect("columns are in range"),
+            Err(never) => match never {},
+        }
+    }
+
     /// The maximum absolute row sum `‖A‖∞`.
     pub fn norm_inf(&self) -> f64 {
         (0..self.rows()).map(|i| self.row(i).1.iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max)

@@ -90,7 +90,11 @@ pub fn lambda_for_sse(
     let search = search(solver, target, params);
     solver.set_cg_tolerance(tolerance);
     let mut search = search?;
-    if search.solution.method == super::SolveMethod::ConjugateGradient && tolerance < SEARCH_CG_TOLERANCE {
+    let iterative = matches!(
+        search.solution.method,
+        super::SolveMethod::ConjugateGradient | super::SolveMethod::MultigridConjugateGradient
+    );
+    if iterative && tolerance < SEARCH_CG_TOLERANCE {
         // The chosen λ again at the full tolerance (warm-started: a few iterations).
         let again = solver.solve(search.solution.lambda)?;
         let dev = match params.deviation {

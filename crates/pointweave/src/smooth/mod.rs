@@ -80,6 +80,9 @@ pub enum SmoothSolver {
     Cholesky,
     /// Always Jacobi-preconditioned conjugate gradients (warm-started along a λ search).
     ConjugateGradient,
+    /// Always conjugate gradients preconditioned by smoothed-aggregation multigrid
+    /// (`linalg::multigrid`, built once for every λ).
+    Multigrid,
 }
 
 /// Why smoothing failed.

@@ -33,7 +33,10 @@
 
 use std::time::Instant;
 
-use crate::linalg::{conjugate_gradient_block, Cholesky, CholeskySymbolic, CsrMatrix, IterativeParams};
+use crate::linalg::{
+    conjugate_gradient_block, preconditioned_conjugate_gradient_block, Cholesky, CholeskySymbolic, CsrMatrix,
+    IterativeParams, Jacobi, LinearOperator, MultigridHierarchy, MultigridParams, SmootherBounds, CANDIDATE_STRENGTH,
+};
 
 use super::{limit, SmoothError, SmoothSolver};
 
@@ -45,6 +48,15 @@ pub const CG_TOLERANCE: f64 = 1e-10;
 
 /// Condition bound up to which the automatic choice always takes CG.
 const CG_KAPPA: f64 = 200.0;
+
+/// Condition bound above which the automatic choice preconditions CG by multigrid instead of
+/// Jacobi, on problems of at least [`MULTIGRID_MIN_SIZE`] unknowns: about λ = 3,000 for a
+/// 10-NN Laplacian, where multigrid starts to win (it ties with Jacobi at λ = 10³ and is 2×
+/// faster at 10⁴, 4.7× at 10⁵; `linalg::multigrid::CANDIDATE_STRENGTH`).
+const MULTIGRID_KAPPA: f64 = 20_000.0;
+
+/// Unknowns below which multigrid never pays (Jacobi or Cholesky are fast enough).
+const MULTIGRID_MIN_SIZE: usize = 5000;
 
 /// Marks a point that is not a free unknown.
 const NOT_FREE: u32 = u32::MAX;
@@ -111,6 +123,8 @@ pub enum SolveMethod {
     Cholesky,
     /// Jacobi-preconditioned conjugate gradients.
     ConjugateGradient,
+    /// Conjugate gradients preconditioned by smoothed-aggregation multigrid.
+    MultigridConjugateGradient,
     /// The exact λ = ∞ limit.
     Limit,
 }
@@ -128,6 +142,8 @@ pub struct TikhonovSolver {
     pub(super) free: Vec<u32>,
     /// `L_FF` (free rows, free columns, renumbered).
     pub(super) lap_ff: CsrMatrix,
+    /// `L_FFᵀ`, for the product form of the system in CG.
+    lap_ff_t: CsrMatrix,
     /// `L_FC x_C` per data column, per free row.
     pub(super) fixed_part: Vec<Vec<f64>>,
     /// Per data column, the value subtracted before solving (the centroid when the Laplacian's
@@ -154,6 +170,10 @@ pub struct TikhonovSolver {
     cg_tolerance: f64,
     /// The stencil and codimension of the normal SSE, when measured.
     normal_measure: Option<(CsrMatrix, usize)>,
+    /// The multigrid hierarchy of `Ω_F² + λM`, built on first use.
+    multigrid: Option<MultigridHierarchy>,
+    /// Whether the unknowns are positions of a surface numbered in Morton order.
+    morton: bool,
 }
 
 impl TikhonovSolver {
@@ -301,15 +321,17 @@ impl TikhonovSolver {
             })
             .collect();
         let coupling = fixed_part.iter().map(|b| transpose.mul_vec(b)).collect();
+        let lap_ff_t = transpose;
         let abs_sum =
             |m: &CsrMatrix| (0..m.rows()).map(|r| m.row(r).1.iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
-        let sigma2_bound = abs_sum(&lap_ff) * abs_sum(&transpose);
+        let sigma2_bound = abs_sum(&lap_ff) * abs_sum(&lap_ff_t);
         Ok(TikhonovSolver {
             n,
             data,
             weights2,
             free,
             lap_ff,
+            lap_ff_t,
             fixed_part,
             offset,
             touches_fixed,
@@ -324,6 +346,8 @@ impl TikhonovSolver {
             warm: None,
             normal_measure: None,
             cg_tolerance: CG_TOLERANCE,
+            multigrid: None,
+            morton: options.morton,
         })
     }
 
@@ -380,6 +404,12 @@ impl TikhonovSolver {
             return Err(SmoothError::BadWeight { point, weight: weights2[point].sqrt() });
         }
         self.weights2.copy_from_slice(weights2);
+        if self.multigrid.is_some() {
+            let b = self.free_weights_matrix();
+            if let Some(hierarchy) = &mut self.multigrid {
+                hierarchy.replace_b(&b);
+            }
+        }
         Ok(())
     }
 
@@ -481,6 +511,28 @@ impl TikhonovSolver {
             .collect()
     }
 
+    /// `Ω_F²` as a diagonal matrix.
+    fn free_weights_matrix(&self) -> CsrMatrix {
+        CsrMatrix::from_diagonal(&self.free.iter().map(|&i| self.weights2[i as usize]).collect::<Vec<_>>())
+    }
+
+    /// Whether λ's CG is preconditioned by multigrid: asked for, or automatically for a badly
+    /// conditioned system that is large enough.
+    fn use_multigrid(&self, lambda: f64) -> bool {
+        match self.solver {
+            SmoothSolver::Multigrid => true,
+            SmoothSolver::Auto => {
+                self.free.len() >= MULTIGRID_MIN_SIZE && self.condition_bound(lambda) > MULTIGRID_KAPPA
+            }
+            _ => false,
+        }
+    }
+
+    /// Levels and unknowns per level of the multigrid hierarchy, once built.
+    pub fn multigrid_sizes(&self) -> Option<Vec<usize>> {
+        self.multigrid.as_ref().map(MultigridHierarchy::sizes)
+    }
+
     /// `Ω_F² + λ M`, on `M`'s pattern.
     pub fn system_matrix(&self, lambda: f64) -> CsrMatrix {
         let mut a = self.gram.clone();
@@ -547,7 +599,7 @@ impl TikhonovSolver {
     /// the memory budget.
     fn use_cg(&mut self, lambda: f64) -> Result<bool, SmoothError> {
         match self.solver {
-            SmoothSolver::ConjugateGradient => return Ok(true),
+            SmoothSolver::ConjugateGradient | SmoothSolver::Multigrid => return Ok(true),
             SmoothSolver::Auto if self.condition_bound(lambda) <= CG_KAPPA.max(self.free.len() as f64 / 80.0) => {
                 return Ok(true)
             }
@@ -591,7 +643,51 @@ impl TikhonovSolver {
                 IterativeParams { tolerance: self.cg_tolerance, max_iterations: Some(20 * self.free.len().max(50)) };
             let refs: Vec<&[f64]> = rhs.iter().map(Vec::as_slice).collect();
             let warm: Option<Vec<&[f64]>> = self.warm.as_ref().map(|w| w.iter().map(Vec::as_slice).collect());
-            let solved = conjugate_gradient_block(&a, &refs, warm.as_deref(), &params);
+            let free_weights2: Vec<f64> = self.free.iter().map(|&i| self.weights2[i as usize]).collect();
+            let operator =
+                NormalOperator { lap: &self.lap_ff, lap_t: &self.lap_ff_t, weights2: &free_weights2, lambda };
+            let multigrid = self.use_multigrid(lambda);
+            if multigrid && self.multigrid.is_none() {
+                let b = self.free_weights_matrix();
+                // Surfaces and curves: the coordinates are near-null vectors of LᵀL (module docs
+                // of `linalg::multigrid`); other data (signals) get the constants only.
+                let free_data = self.free_data();
+                let candidates: Vec<&[f64]> =
+                    if self.morton { free_data.iter().map(Vec::as_slice).take(3).collect() } else { Vec::new() };
+                let params = MultigridParams {
+                    strength: if candidates.is_empty() {
+                        MultigridParams::default().strength
+                    } else {
+                        CANDIDATE_STRENGTH
+                    },
+                    ..Default::default()
+                };
+                self.multigrid = Some(MultigridHierarchy::build_with_candidates(&b, &self.gram, &candidates, &params));
+            }
+            // The sharper smoother first; if its spectral estimate fell short (CG sees an
+            // indefinite preconditioner), the always-safe Gershgorin bound; Jacobi when even
+            // that cannot be set up.
+            let mut preconditioned = false;
+            let mut solved = None;
+            if multigrid {
+                let hierarchy = self.multigrid.as_ref().expect("built above");
+                for bounds in [SmootherBounds::Estimated, SmootherBounds::Gershgorin] {
+                    let Some(mg) = hierarchy.at_with(lambda, &a, &operator, bounds) else { continue };
+                    let s = preconditioned_conjugate_gradient_block(&operator, &refs, warm.as_deref(), &params, &mg);
+                    let indefinite = s.iter().any(|s| s.breakdown.is_some_and(|b| b.starts_with("r·Br")));
+                    if !indefinite {
+                        preconditioned = true;
+                        solved = Some(s);
+                        break;
+                    }
+                }
+            }
+            let solved = solved.unwrap_or_else(|| match Jacobi::new(&a) {
+                Ok(jacobi) => {
+                    preconditioned_conjugate_gradient_block(&operator, &refs, warm.as_deref(), &params, &jacobi)
+                }
+                Err(_) => conjugate_gradient_block(&a, &refs, warm.as_deref(), &params),
+            });
             if let Some(s) = solved.iter().find(|s| !s.converged) {
                 return Err(SmoothError::NotConverged {
                     lambda,
@@ -604,7 +700,9 @@ impl TikhonovSolver {
             let xf =
                 deviations.iter().zip(&free_data).map(|(d, p)| d.iter().zip(p).map(|(d, p)| p + d).collect()).collect();
             self.warm = Some(deviations);
-            (xf, SolveMethod::ConjugateGradient, its)
+            let method =
+                if preconditioned { SolveMethod::MultigridConjugateGradient } else { SolveMethod::ConjugateGradient };
+            (xf, method, its)
         } else {
             // Cholesky solves for the positions: refined against the true matrix, backward stable,
             // so the positions are accurate also where smoothing shrinks them to nearly nothing.
@@ -631,5 +729,31 @@ impl TikhonovSolver {
         let roughness = self.roughness(&x);
         let seconds = start.elapsed().as_secs_f64();
         TikhonovSolution { lambda, x, sse, normal_sse, roughness, method, iterations, seconds }
+    }
+}
+
+/// `Ω_F² + λ L_FFᵀ L_FF` applied through `L_FF` and its transpose, without the Gram matrix: two
+/// passes over `L` (about `k + 1` entries a row for a kNN stencil) cost about half of one pass
+/// over `LᵀL` (its 2-ring pattern, about `3k` entries a row).
+struct NormalOperator<'a> {
+    lap: &'a CsrMatrix,
+    lap_t: &'a CsrMatrix,
+    weights2: &'a [f64],
+    lambda: f64,
+}
+
+impl LinearOperator for NormalOperator<'_> {
+    fn size(&self) -> usize {
+        self.weights2.len()
+    }
+
+    fn apply_block(&self, xs: &[&[f64]]) -> Vec<Vec<f64>> {
+        let lx = self.lap.mul_vecs(xs);
+        let lx: Vec<&[f64]> = lx.iter().map(Vec::as_slice).collect();
+        let mut y = self.lap_t.mul_vecs(&lx);
+        for (yc, x) in y.iter_mut().zip(xs) {
+            yc.iter_mut().zip(*x).zip(self.weights2).for_each(|((y, x), w)| *y = w * x + self.lambda * *y);
+        }
+        y
     }
 }
