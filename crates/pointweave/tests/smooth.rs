@@ -652,6 +652,42 @@ fn multigrid_cg_agrees_with_cholesky_with_weights_fixed_points_and_a_reweighting
 }
 
 #[test]
+fn the_quadrature_model_bounds_the_sse_from_below_and_saves_solves_in_the_search() {
+    use pointweave::smooth::lambda::{LAMBDA_MAX, LAMBDA_MIN};
+    use pointweave::smooth::quadrature::sse_model;
+    let n = 6000;
+    let noisy = add_noise(&sphere(n, 1.0, 41), 0.01, 42);
+    let g = cloud_laplacian(&noisy.points, CloudStencil::default(), WeightKind::Reciprocal).unwrap();
+    let data = columns(&noisy.points);
+    // Two thirds of the noise's full SSE.
+    let target = 2.0 * n as f64 * 1e-4;
+    let mut exact = solver(&g.laplacian, &data);
+    let model = sse_model(&exact, target, 1.0, LAMBDA_MIN, LAMBDA_MAX).expect("a model");
+    assert!(model.steps < n / 10, "{} Lanczos steps", model.steps);
+    let predicted = model.lambda_for(target, LAMBDA_MIN, LAMBDA_MAX);
+    let at_prediction = exact.solve(predicted).unwrap().sse;
+    assert!((at_prediction / target - 1.0).abs() < 0.01, "SSE {at_prediction} at the model's λ, target {target}");
+    // Gauss quadrature of a function with positive even derivatives: a lower bound.
+    for lambda in [0.1 * predicted, predicted, 3.0 * predicted] {
+        let sse = exact.solve(lambda).unwrap().sse;
+        assert!(model.sse(lambda) <= sse * (1.0 + 1e-9), "λ {lambda}: model {} above {sse}", model.sse(lambda));
+    }
+    let search = |model: bool| {
+        let params = LambdaSearchParams { model, ..Default::default() };
+        lambda_for_sse(&mut solver(&g.laplacian, &data), target, &params).unwrap()
+    };
+    let (with, without) = (search(true), search(false));
+    assert!(with.met && without.met);
+    assert!(
+        with.evaluations.len() + 3 <= without.evaluations.len(),
+        "solves with the model {:?}, without {:?}",
+        with.evaluations,
+        without.evaluations
+    );
+    assert!((with.solution.lambda / without.solution.lambda - 1.0).abs() < 0.03);
+}
+
+#[test]
 fn results_do_not_depend_on_the_thread_count() {
     let noisy = add_noise(&sphere(3000, 1.0, 29), 0.01, 30);
     let run = |threads: usize| {

@@ -6,21 +6,43 @@
 //!
 //! 1. `S∞` from the exact limit (`super::limit`); where the limit is too large to compute, the
 //!    bracket search below simply runs up to [`LAMBDA_MAX`].
-//! 2. Bracket in `x = ln λ`, from λ = 1 (a normalized Laplacian makes λ unit-free), by factors
-//!    of 10 until `f(x) = ln SSE − ln S*` changes sign.
-//! 3. Illinois (modified regula falsi) on `f`: in log–log coordinates `SSE(λ)` is close to linear
+//! 2. On problems of at least [`MODEL_MIN_UNKNOWNS`] unknowns, up to four **model trials**
+//!    (our addition to the thesis's search): one Lanczos run gives a Gauss-quadrature model of
+//!    `SSE(λ)` for every λ (`super::quadrature`, about the cost of one CG solve), and each trial
+//!    solves at the λ where the model meets the target, corrected by what the true solves so far
+//!    measured against it: `h(x) = ln dev − ln model` at `x = ln λ`, constant after one trial and
+//!    linear through the last two after that (for a normal-deviation target, `h` is mostly the
+//!    normal share of the deviation, which drifts slowly with λ). Trials stay inside the bracket
+//!    found so far. Measured on noisy spheres with `--sigma auto`: 200k points 4 trial solves
+//!    instead of 8, 1M points 3 instead of 8.
+//! 3. Otherwise, or when the trials do not meet it: bracket in `x = ln λ`, from λ = 1 (a
+//!    normalized Laplacian makes λ unit-free) by factors of 10, or on from the last trial along
+//!    the secant of the last two (half again past its root), until `f(x) = ln SSE − ln S*`
+//!    changes sign.
+//! 4. Illinois (modified regula falsi) on `f`: in log–log coordinates `SSE(λ)` is close to linear
 //!    over the relevant range, so the secant steps converge in a handful of solves; the
 //!    Illinois halving keeps the bracket shrinking from both sides. It stops when
 //!    `|SSE/S* − 1| ≤ tolerance` (default 1e-3, the spec's 0.1 %).
 //!
-//! Every evaluation is one numeric refactorization with the symbolic factor reused, so a search
-//! costs one analysis plus about ten numeric factorizations.
+//! Every evaluation is one numeric refactorization with the symbolic factor reused (or one CG
+//! solve, warm-started from the last), so a search costs one analysis plus three to ten
+//! numeric factorizations.
 
 use super::tikhonov::{TikhonovSolution, TikhonovSolver};
 use super::SmoothError;
 
-/// Relative residual of the CG solves of trial λ: the SSE needs 1e-3, so 1e-7 is plenty.
-const SEARCH_CG_TOLERANCE: f64 = 1e-7;
+/// Relative residual of the CG solves of a search (of the system for the deviation, so relative
+/// to how far smoothing moves the points): the SSE needs 1e-3, and the result's positions are
+/// then off by about 1e-8 of the smoothing's own displacement, far below what any output format
+/// stores. [`LambdaSearchParams::polish`] solves the chosen λ again at the solver's own tolerance.
+pub const SEARCH_CG_TOLERANCE: f64 = 1e-8;
+
+/// Unknowns from which the search starts from the quadrature model: below, a solve costs so
+/// little that the model's Lanczos run does not pay.
+pub const MODEL_MIN_UNKNOWNS: usize = 2000;
+
+/// Model-predicted trials before the search falls back to bracketing and Illinois.
+const MODEL_TRIALS: usize = 4;
 
 /// Smallest λ the bracket tries.
 pub const LAMBDA_MIN: f64 = 1e-14;
@@ -48,13 +70,27 @@ pub struct LambdaSearchParams {
     pub tolerance: f64,
     /// Solves at most (the limit included). Default 60.
     pub max_evaluations: usize,
-    /// The first λ tried. Default 1.
+    /// The first λ tried without a model. Default 1.
     pub start: f64,
+    /// Predict λ from the quadrature model of `SSE(λ)` (`super::quadrature`) on problems of at
+    /// least [`MODEL_MIN_UNKNOWNS`] unknowns. Default on.
+    pub model: bool,
+    /// Solve the chosen λ again at the solver's own CG tolerance (default 1e-10) when the search
+    /// used CG at [`SEARCH_CG_TOLERANCE`]. Default off: it costs about one more solve and moves
+    /// the result by about 1e-8 of its displacement.
+    pub polish: bool,
 }
 
 impl Default for LambdaSearchParams {
     fn default() -> Self {
-        LambdaSearchParams { deviation: Deviation::Full, tolerance: 1e-3, max_evaluations: 60, start: 1.0 }
+        LambdaSearchParams {
+            deviation: Deviation::Full,
+            tolerance: 1e-3,
+            max_evaluations: 60,
+            start: 1.0,
+            model: true,
+            polish: false,
+        }
     }
 }
 
@@ -94,8 +130,8 @@ pub fn lambda_for_sse(
         search.solution.method,
         super::SolveMethod::ConjugateGradient | super::SolveMethod::MultigridConjugateGradient
     );
-    if iterative && tolerance < SEARCH_CG_TOLERANCE {
-        // The chosen λ again at the full tolerance (warm-started: a few iterations).
+    if params.polish && iterative && tolerance < SEARCH_CG_TOLERANCE {
+        // The chosen λ again at the solver's tolerance (warm-started).
         let again = solver.solve(search.solution.lambda)?;
         let dev = match params.deviation {
             Deviation::Full => again.sse,
@@ -144,49 +180,162 @@ fn search(solver: &mut TikhonovSolver, target: f64, params: &LambdaSearchParams)
         evaluations.push((lambda, dev(&s)));
         Ok::<_, SmoothError>(s)
     };
-    let budget = params.max_evaluations.max(3);
-    let start = if params.start > 0.0 && params.start.is_finite() { params.start } else { 1.0 };
-    let first = evaluate(solver, start, &mut evaluations)?;
-    if meets(dev(&first)) {
-        return Ok(LambdaSearch { solution: first, target, limit_sse, evaluations, met: true });
-    }
-    // Bracket.
-    let mut a = (start.ln(), f_of(dev(&first)));
-    let mut best = first;
-    let step = 10f64.ln();
-    let up = a.1 < 0.0;
-    let mut previous: Option<(f64, f64)> = None;
-    let b = loop {
-        // A step of at least ×10 in the right direction, further (up to ×10⁴) where the secant
-        // through the last two trials points further.
-        let secant = previous.and_then(|(x0, f0): (f64, f64)| {
-            let slope = (a.1 - f0) / (a.0 - x0);
-            (slope.is_finite() && slope.abs() > 1e-12).then(|| -a.1 / slope)
-        });
-        let stride = secant.map_or(step, |d| d.abs().clamp(step, 4.0 * step));
-        previous = Some(a);
-        let x = if up { a.0 + stride } else { a.0 - stride };
-        let lambda = x.exp();
-        if !(LAMBDA_MIN..=LAMBDA_MAX).contains(&lambda) || evaluations.len() >= budget {
-            return Ok(LambdaSearch { solution: best, target, limit_sse, evaluations, met: false });
-        }
-        let s = evaluate(solver, lambda, &mut evaluations)?;
-        let fx = f_of(dev(&s));
-        if meets(dev(&s)) {
-            return Ok(LambdaSearch { solution: s, target, limit_sse, evaluations, met: true });
-        }
-        let better = (dev(&s) / target - 1.0).abs() < (dev(&best) / target - 1.0).abs();
-        if (fx < 0.0) != (a.1 < 0.0) {
-            if better {
-                best = s;
-            }
-            break (x, fx);
-        }
-        if better {
-            best = s;
-        }
-        a = (x, fx);
+    let closer = |s: &TikhonovSolution, best: &Option<TikhonovSolution>| {
+        best.as_ref().is_none_or(|b| (dev(s) / target - 1.0).abs() < (dev(b) / target - 1.0).abs())
     };
+    let budget = params.max_evaluations.max(3);
+    // Model phase (`super::quadrature`): the λ where the model, scaled by what the last true
+    // evaluation measured against it, meets the target; kept inside the bracket found so far.
+    let mut below: Option<(f64, f64)> = None;
+    let mut above: Option<(f64, f64)> = None;
+    let mut best: Option<TikhonovSolution> = None;
+    let mut trail: Vec<(f64, f64)> = Vec::new();
+    let model = if params.model && solver.free_count() >= MODEL_MIN_UNKNOWNS {
+        // A normal target is met where the full SSE is larger (by the tangential part), at a λ
+        // several times the full target's (3.2× on a noisy 1M sphere): the model is extended to
+        // three times the steps its agreement at the target took.
+        let extend = match params.deviation {
+            Deviation::Full => 1.0,
+            Deviation::Normal => 3.0,
+        };
+        super::quadrature::sse_model(solver, target, extend, LAMBDA_MIN, LAMBDA_MAX)
+    } else {
+        None
+    };
+    if let Some(model) = &model {
+        // h(x) = ln dev − ln model at x = ln λ: what the model misses (the normal share of the
+        // deviation for a normal target, the quadrature error). Constant after one trial,
+        // linear through the last two after two.
+        let mut misses: Vec<(f64, f64)> = Vec::new();
+        for _ in 0..MODEL_TRIALS {
+            if evaluations.len() >= budget {
+                break;
+            }
+            let (lo, hi) = (below.map_or(LAMBDA_MIN.ln(), |b| b.0), above.map_or(LAMBDA_MAX.ln(), |a| a.0));
+            let miss = |x: f64| match misses.as_slice() {
+                [] => 0.0,
+                [(_, h)] => *h,
+                [.., (x1, h1), (x2, h2)] => h2 + (h2 - h1) / (x2 - x1) * (x - x2),
+            };
+            let g = |x: f64| model.sse(x.exp()).max(f64::MIN_POSITIVE).ln() + miss(x) - ln_target;
+            // The linear miss is trusted within ×1000 of the last trial only.
+            let (lo, hi) = match trail.last() {
+                Some(&(x, _)) => (lo.max(x - 1000f64.ln()), hi.min(x + 1000f64.ln())),
+                None => (lo, hi),
+            };
+            // The first sign change of g on a grid over the window, then bisection (g need not
+            // be monotone: the model saturates at large λ while a linear miss keeps falling).
+            const GRID: usize = 64;
+            let grid: Vec<f64> = (0..=GRID).map(|k| lo + (hi - lo) * k as f64 / GRID as f64).collect();
+            let change = grid.windows(2).find(|w| g(w[0]) < 0.0 && g(w[1]) >= 0.0);
+            let x = match change {
+                Some(w) => {
+                    let (mut a, mut b) = (w[0], w[1]);
+                    for _ in 0..100 {
+                        let mid = 0.5 * (a + b);
+                        if g(mid) < 0.0 {
+                            a = mid;
+                        } else {
+                            b = mid;
+                        }
+                        if b - a < 1e-12 {
+                            break;
+                        }
+                    }
+                    0.5 * (a + b)
+                }
+                None if below.is_some() && above.is_some() => 0.5 * (lo + hi),
+                None => break,
+            };
+            if !(x > lo && x < hi) || trail.iter().any(|t| (t.0 - x).abs() < 1e-12) {
+                break;
+            }
+            let s = evaluate(solver, x.exp(), &mut evaluations)?;
+            if meets(dev(&s)) {
+                return Ok(LambdaSearch { solution: s, target, limit_sse, evaluations, met: true });
+            }
+            let fx = f_of(dev(&s));
+            if fx < 0.0 {
+                below = Some((x, fx));
+            } else {
+                above = Some((x, fx));
+            }
+            trail.push((x, fx));
+            let m = model.sse(x.exp());
+            if m > 0.0 && dev(&s) > 0.0 {
+                misses.push((x, dev(&s).ln() - m.ln()));
+            }
+            if closer(&s, &best) {
+                best = Some(s);
+            }
+        }
+    }
+    let b = if let (Some(lo), Some(hi)) = (below, above) {
+        // Bracketed by the model phase: on to Illinois.
+        trail.clear();
+        Some((lo, hi))
+    } else {
+        None
+    };
+    let (a, b) = match b {
+        Some((lo, hi)) => (lo, hi),
+        None => {
+            // Bracket, from the last model trial or from `params.start`.
+            let (mut a, mut previous) = match trail.len() {
+                0 => {
+                    let start = if params.start > 0.0 && params.start.is_finite() { params.start } else { 1.0 };
+                    let first = evaluate(solver, start, &mut evaluations)?;
+                    if meets(dev(&first)) {
+                        return Ok(LambdaSearch { solution: first, target, limit_sse, evaluations, met: true });
+                    }
+                    let a = (start.ln(), f_of(dev(&first)));
+                    if closer(&first, &best) {
+                        best = Some(first);
+                    }
+                    (a, None)
+                }
+                k => (trail[k - 1], (k >= 2).then(|| trail[k - 2])),
+            };
+            let step = 10f64.ln();
+            let up = a.1 < 0.0;
+            let from_model = !trail.is_empty();
+            let b = loop {
+                // A step of at least ×10 in the right direction, further (up to ×10⁴) where the
+                // secant through the last two trials points further.
+                let secant = previous.and_then(|(x0, f0): (f64, f64)| {
+                    let slope = (a.1 - f0) / (a.0 - x0);
+                    (slope.is_finite() && slope.abs() > 1e-12).then(|| -a.1 / slope)
+                });
+                // After model trials the secant is trusted closer: half again past its root.
+                let stride = match (secant, from_model) {
+                    (Some(d), true) => (1.5 * d.abs()).clamp(1.5f64.ln(), 4.0 * step),
+                    (Some(d), false) => d.abs().clamp(step, 4.0 * step),
+                    (None, _) => step,
+                };
+                previous = Some(a);
+                let x = if up { a.0 + stride } else { a.0 - stride };
+                let lambda = x.exp();
+                if !(LAMBDA_MIN..=LAMBDA_MAX).contains(&lambda) || evaluations.len() >= budget {
+                    let solution = best.expect("one evaluation at least");
+                    return Ok(LambdaSearch { solution, target, limit_sse, evaluations, met: false });
+                }
+                let s = evaluate(solver, lambda, &mut evaluations)?;
+                let fx = f_of(dev(&s));
+                if meets(dev(&s)) {
+                    return Ok(LambdaSearch { solution: s, target, limit_sse, evaluations, met: true });
+                }
+                if closer(&s, &best) {
+                    best = Some(s);
+                }
+                if (fx < 0.0) != (a.1 < 0.0) {
+                    break (x, fx);
+                }
+                a = (x, fx);
+            };
+            (a, b)
+        }
+    };
+    let mut best = best.expect("one evaluation at least");
     // Illinois on the bracket [a, b].
     let (mut lo, mut hi) = if a.1 < 0.0 { (a, b) } else { (b, a) };
     let mut side = 0i8;

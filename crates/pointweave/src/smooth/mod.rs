@@ -50,6 +50,7 @@ pub mod limit;
 pub mod max_norm;
 pub mod morph;
 pub mod noise;
+pub mod quadrature;
 pub mod tikhonov;
 
 use std::time::Instant;

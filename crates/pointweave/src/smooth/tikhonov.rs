@@ -580,6 +580,30 @@ impl TikhonovSolver {
             .collect()
     }
 
+    /// The start vectors of the SSE model (`super::quadrature`): per data column,
+    /// `g = Ω_F⁻¹ (M p_F + L_FFᵀ L_FC x_C)`.
+    pub(super) fn quadrature_start_vectors(&self) -> Vec<Vec<f64>> {
+        let free_data = self.free_data();
+        self.deviation_right_hand_sides(1.0, &free_data)
+            .into_iter()
+            .map(|r| r.iter().zip(&self.free).map(|(v, &i)| -v / self.weights2[i as usize].sqrt()).collect())
+            .collect()
+    }
+
+    /// `K q = Ω_F⁻¹ L_FFᵀ L_FF Ω_F⁻¹ q` for every vector (`super::quadrature`).
+    pub(super) fn apply_scaled_gram(&self, qs: &[&[f64]]) -> Vec<Vec<f64>> {
+        let inv: Vec<f64> = self.free.iter().map(|&i| 1.0 / self.weights2[i as usize].sqrt()).collect();
+        let scaled: Vec<Vec<f64>> = qs.iter().map(|q| q.iter().zip(&inv).map(|(a, b)| a * b).collect()).collect();
+        let refs: Vec<&[f64]> = scaled.iter().map(Vec::as_slice).collect();
+        let lq = self.lap_ff.mul_vecs(&refs);
+        let refs: Vec<&[f64]> = lq.iter().map(Vec::as_slice).collect();
+        let mut out = self.lap_ff_t.mul_vecs(&refs);
+        for column in out.iter_mut() {
+            column.iter_mut().zip(&inv).for_each(|(v, b)| *v *= b);
+        }
+        out
+    }
+
     /// The bound `κ₂(Ω_F² + λM) ≤ (max ω² + λ ‖L_FF‖₁ ‖L_FF‖∞) / min ω²` (ALGORITHMS.md §9.6).
     pub fn condition_bound(&self, lambda: f64) -> f64 {
         let (lo, hi) = self
