@@ -10,11 +10,14 @@
 //! * [`multigrid`]: smoothed-aggregation multigrid for the family `B + λM` (built once, a
 //!   symmetric V-cycle per λ), the preconditioner of the smoothing chapter's large λ.
 //! * [`direct`]: sparse Cholesky (AMD ordering, reusable symbolic factor) and LU (COLAMD,
-//!   partial pivoting) through faer, the only file that names faer types.
+//!   partial pivoting) through faer.
+//! * [`dense`]: the dense symmetric eigendecomposition through faer, for the small-problem
+//!   spectral route of smoothing. With [`direct`], the only files that name faer types.
 //! * [`solve`]: [`solve_sparse`], which picks among the four from the matrix (symmetry,
 //!   diagonal dominance, the size of the factor against a memory budget) and reports what it
 //!   used, why, its residual and its time.
 
+pub mod dense;
 pub mod direct;
 pub mod eigen3;
 pub mod krylov;
@@ -23,6 +26,7 @@ pub mod multigrid;
 pub mod solve;
 pub mod sparse;
 
+pub use dense::{symmetric_eigen, DenseError, SymmetricEigen};
 pub use direct::{Cholesky, CholeskySymbolic, DirectError, FillOrdering, LuFactor};
 pub use eigen3::{symmetric_eigen3, symmetric_eigen3_jacobi, symmetric_eigenvalues3, SymmetricEigen3};
 pub use krylov::{

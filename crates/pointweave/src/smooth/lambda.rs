@@ -27,9 +27,20 @@
 //! Every evaluation is one numeric refactorization with the symbolic factor reused (or one CG
 //! solve, warm-started from the last), so a search costs one analysis plus three to ten
 //! numeric factorizations.
+//!
+//! Small problems take the spectral route instead (`super::spectral`, ALGORITHMS.md §9.5 "GSVD
+//! route"): after the limit of step 1, one dense eigendecomposition gives `SSE(λ)` in closed
+//! form, Newton in `ln λ` finds the root to round-off, and one dense solve gives the solution
+//! ([`SolveMethod::Spectral`](super::SolveMethod::Spectral)). It is taken for the full SSE
+//! ([`Deviation::Full`]; the normal part is measured along the result's own normals, not a
+//! closed form), the automatic solver choice ([`SmoothSolver::Auto`]; an explicit solver is
+//! honoured) and at most [`SPECTRAL_MAX_FREE`] free unknowns: the measured break-even, above
+//! which the `O(n³)` decomposition costs more than the ten sparse solves (the figures are in
+//! `super::spectral`); should the decomposition fail, the search above runs.
 
+use super::spectral::{SpectralTikhonov, SPECTRAL_MAX_FREE};
 use super::tikhonov::{TikhonovSolution, TikhonovSolver};
-use super::SmoothError;
+use super::{SmoothError, SmoothSolver};
 
 /// Relative residual of the CG solves of a search (of the system for the deviation, so relative
 /// to how far smoothing moves the points): the SSE needs 1e-3, and the result's positions are
@@ -103,7 +114,8 @@ pub struct LambdaSearch {
     pub target: f64,
     /// `S∞`, the deviation of the exact limit (`None` when the limit could not be computed).
     pub limit_sse: Option<f64>,
-    /// Every `(λ, deviation)` evaluated, in order.
+    /// Every `(λ, deviation)` solved, in order (on the spectral route: the limit and the final
+    /// solve; its closed-form trials are not solves).
     pub evaluations: Vec<(f64, f64)>,
     /// Whether the SSE meets the target within the tolerance. `false` only when the target lies
     /// outside what `[LAMBDA_MIN, LAMBDA_MAX]` reach (then the nearest end is returned) or the
@@ -121,9 +133,29 @@ pub fn lambda_for_sse(
     target: f64,
     params: &LambdaSearchParams,
 ) -> Result<LambdaSearch, SmoothError> {
+    let route = if takes_spectral_route(solver, params) { Route::Spectral } else { Route::Sparse };
+    lambda_for_sse_by(solver, target, params, route)
+}
+
+/// Which search [`lambda_for_sse_by`] runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Route {
+    /// Bracket and Illinois, one sparse solve per trial.
+    Sparse,
+    /// The spectral route (whatever the size), the sparse search should the decomposition fail.
+    Spectral,
+}
+
+/// [`lambda_for_sse`] by the given route (the tests and the crossover measurement compare them).
+pub(super) fn lambda_for_sse_by(
+    solver: &mut TikhonovSolver,
+    target: f64,
+    params: &LambdaSearchParams,
+    route: Route,
+) -> Result<LambdaSearch, SmoothError> {
     let tolerance = solver.cg_tolerance();
     solver.set_cg_tolerance(SEARCH_CG_TOLERANCE.max(tolerance));
-    let search = search(solver, target, params);
+    let search = search(solver, target, params, route);
     solver.set_cg_tolerance(tolerance);
     let mut search = search?;
     let iterative = matches!(
@@ -144,7 +176,12 @@ pub fn lambda_for_sse(
 }
 
 /// The search itself (module docs), at the solver's current CG tolerance.
-fn search(solver: &mut TikhonovSolver, target: f64, params: &LambdaSearchParams) -> Result<LambdaSearch, SmoothError> {
+fn search(
+    solver: &mut TikhonovSolver,
+    target: f64,
+    params: &LambdaSearchParams,
+    route: Route,
+) -> Result<LambdaSearch, SmoothError> {
     if !(target >= 0.0 && target.is_finite()) {
         return Err(SmoothError::BadTarget { what: "SSE target", value: target });
     }
@@ -170,6 +207,18 @@ fn search(solver: &mut TikhonovSolver, target: f64, params: &LambdaSearchParams)
         if dev(&limit) <= target || meets(dev(&limit)) {
             let met = meets(dev(&limit)) || dev(&limit) <= target;
             return Ok(LambdaSearch { solution: limit, target, limit_sse, evaluations, met });
+        }
+    }
+    if route == Route::Spectral {
+        if let Ok(spectral) = SpectralTikhonov::new(solver) {
+            // The root of the closed form (∞ where round-off puts it at or above the exact limit's
+            // SSE: the largest finite λ then), solved once.
+            let root = spectral.lambda_for_sse(target);
+            let lambda = if root.lambda.is_finite() { root.lambda.clamp(LAMBDA_MIN, LAMBDA_MAX) } else { LAMBDA_MAX };
+            let solution = spectral.solve(lambda)?;
+            evaluations.push((lambda, dev(&solution)));
+            let met = meets(dev(&solution));
+            return Ok(LambdaSearch { solution, target, limit_sse, evaluations, met });
         }
     }
     let ln_target = target.ln();
@@ -367,4 +416,11 @@ fn search(solver: &mut TikhonovSolver, target: f64, params: &LambdaSearchParams)
         }
     }
     Ok(LambdaSearch { solution: best, target, limit_sse, evaluations, met: false })
+}
+
+/// Whether [`lambda_for_sse`] takes the spectral route (module docs).
+fn takes_spectral_route(solver: &TikhonovSolver, params: &LambdaSearchParams) -> bool {
+    params.deviation == Deviation::Full
+        && solver.solver_choice() == SmoothSolver::Auto
+        && (1..=SPECTRAL_MAX_FREE).contains(&solver.free_count())
 }

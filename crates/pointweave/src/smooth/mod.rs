@@ -12,7 +12,10 @@
 //!   every λ, conjugate gradients when the factor does not fit the memory budget.
 //! * [`limit`]: the exact λ = ∞ limit (weighted centroid, harmonic map with fixed points,
 //!   least-squares line of a path graph).
-//! * [`lambda`]: λ from an SSE target (bracket and Illinois in log–log).
+//! * [`lambda`]: λ from an SSE target (bracket and Illinois in log–log; the spectral route for
+//!   small problems).
+//! * [`spectral`]: the small-problem route of §9.5: one dense eigendecomposition, then `SSE(λ)`
+//!   in closed form and every λ by dense products ([`SpectralTikhonov`]).
 //! * [`noise`]: σ estimated from the data (normal residuals of the Laplacian, MAD).
 //! * [`feature`]: the feature-preserving Laplacian L(f).
 //! * [`max_norm`]: the smoothest result with every point within ε (iterative reweighting).
@@ -51,6 +54,7 @@ pub mod max_norm;
 pub mod morph;
 pub mod noise;
 pub mod quadrature;
+pub mod spectral;
 pub mod tikhonov;
 
 use std::time::Instant;
@@ -64,6 +68,7 @@ pub use lambda::{lambda_for_sse, Deviation, LambdaSearch, LambdaSearchParams};
 pub use max_norm::{smooth_max_norm, DeviationNorm, MaxNormParams, MaxNormResult};
 pub use morph::ParameterizationMorph;
 pub use noise::{estimate_noise, estimate_surface_noise, NoiseEstimate, SurfaceNoise};
+pub use spectral::{SpectralRoot, SpectralTikhonov, SPECTRAL_MAX_FREE};
 pub use tikhonov::{FixedPoints, SolveMethod, TikhonovOptions, TikhonovSolution, TikhonovSolver};
 
 use crate::laplacian::LaplacianError;

@@ -127,6 +127,8 @@ pub enum SolveMethod {
     MultigridConjugateGradient,
     /// The exact λ = ∞ limit.
     Limit,
+    /// The dense eigendecomposition of the small-problem route (`super::spectral`).
+    Spectral,
 }
 
 /// The prepared problem (module docs). Build it once, then [`TikhonovSolver::solve`] for as
@@ -384,6 +386,16 @@ impl TikhonovSolver {
     /// Stored entries of `M = L_FFᵀ L_FF`.
     pub fn gram_nonzeros(&self) -> usize {
         self.gram.nnz()
+    }
+
+    /// `M = L_FFᵀ L_FF` (for `super::spectral`).
+    pub(super) fn gram(&self) -> &CsrMatrix {
+        &self.gram
+    }
+
+    /// The linear solver asked for.
+    pub fn solver_choice(&self) -> SmoothSolver {
+        self.solver
     }
 
     /// Stored entries of the Cholesky factor, once analysed.
