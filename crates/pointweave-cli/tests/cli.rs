@@ -990,3 +990,53 @@ fn smooth_refuses_malformed_weight_and_fixed_files_naming_the_line() {
         assert_dir_holds_only(fresh.path(), &[]);
     }
 }
+
+#[test]
+fn smooth_minimal_surface_lowers_the_area_keeps_the_boundary_and_refuses_closed_meshes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("minimal.off");
+    let input = repo_file("testdata/mesh_with_border.off");
+    let o = run(&["smooth", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--minimal-surface", "--json", "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(report["mode"], "minimal-surface");
+    assert!(report["area_after"].as_f64().unwrap() < report["area_before"].as_f64().unwrap());
+    assert!(report["iterations"].as_u64().unwrap() >= 1);
+    // Same faces, and the boundary vertices where they were.
+    let before = pointweave::io::read(&input).unwrap();
+    let after = pointweave::io::read(&out).unwrap();
+    assert_eq!(before.triangles, after.triangles);
+    let mesh = pointweave::TriMesh { vertices: before.cloud.positions.clone(), triangles: before.triangles.clone() };
+    let loops = pointweave::mesh::boundary_loops(&mesh).unwrap();
+    assert_eq!(loops.len(), 1);
+    let mut moved = 0;
+    for (i, (p, q)) in before.cloud.positions.iter().zip(&after.cloud.positions).enumerate() {
+        if loops[0].indices.contains(&(i as u32)) {
+            assert!((*p - *q).length() < 1e-5, "boundary vertex {i} moved");
+        } else if (*p - *q).length() > 1e-9 {
+            moved += 1;
+        }
+    }
+    assert!(moved > 100, "{moved} interior vertices moved");
+    // A closed mesh has nothing to span; a cloud is not a mesh; budgets do not apply.
+    let closed = run(&[
+        "smooth",
+        repo_file("testdata/bunny.off").to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--minimal-surface",
+    ]);
+    assert_eq!(closed.status.code(), Some(1));
+    assert!(stderr(&closed).contains("no boundary"), "{}", stderr(&closed));
+    let cloud = run(&[
+        "smooth",
+        repo_file("testdata/bunny.xyz").to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--minimal-surface",
+    ]);
+    assert_eq!(cloud.status.code(), Some(2));
+    let budget =
+        run(&["smooth", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--minimal-surface", "--lambda", "3"]);
+    assert_eq!(budget.status.code(), Some(2));
+}

@@ -117,6 +117,11 @@ pub struct SmoothArgs {
     /// Meshes: keep the boundary vertices where they are.
     #[arg(long)]
     pub fixed_boundary: bool,
+    /// Meshes: the discrete minimal surface spanning the mesh's boundary instead of a smoothing
+    /// (cotangent harmonic maps with the boundary fixed, repeated until no vertex moves by more
+    /// than 1e-6 of the diagonal; faces kept). No budget flags.
+    #[arg(long, conflicts_with_all = ["sigma", "sse", "lambda", "max_deviation", "fixed", "data_weights", "laplacian", "weights"])]
+    pub minimal_surface: bool,
     /// Hold the input points listed in FILE exactly where they are (0-based indices).
     ///
     /// FILE is text: 0-based input point indices, one per line or whitespace separated, `#`
@@ -411,6 +416,12 @@ pub fn run(args: SmoothArgs) -> anyhow::Result<()> {
         (Some(d), _) if !d.polylines.is_empty() => Kind::Curves,
         _ => Kind::Cloud,
     };
+    if args.minimal_surface {
+        let Some(mut d) = dataset.filter(|_| kind == Kind::Mesh) else {
+            crate::usage_bail!("--minimal-surface applies to meshes; the input is a {}", kind.name());
+        };
+        return minimal_surface_run(&args, &name, &mut d, timings, &bar);
+    }
     let weights = weight_kind(&args, kind)?;
     if args.fixed_boundary && kind != Kind::Mesh {
         crate::usage_bail!("--fixed-boundary applies to meshes; the input is a {}", kind.name());
@@ -601,6 +612,56 @@ pub fn run(args: SmoothArgs) -> anyhow::Result<()> {
     }
     if !result.met {
         summary.push("warning: the SSE target was not reached within λ ∈ [1e-14, 1e14]".into());
+    }
+    emit(args.common.json, args.common.quiet, &report, &summary)
+}
+
+/// `smooth --minimal-surface`: the minimal surface spanning the mesh's boundary.
+fn minimal_surface_run(
+    args: &SmoothArgs,
+    name: &str,
+    d: &mut pointweave::io::Dataset,
+    mut timings: Timings,
+    bar: &Bar,
+) -> anyhow::Result<()> {
+    bar.start("minimal surface", 0);
+    let mesh = TriMesh { vertices: d.cloud.positions.clone(), triangles: d.triangles.clone() };
+    let result = timings.time("minimal_surface", || {
+        pointweave::smooth::minimal_surface(&mesh, &pointweave::smooth::MinimalSurfaceParams::default())
+    })?;
+    bar.finish();
+    d.cloud.positions = result.positions.clone();
+    if d.cloud.normals.is_some() {
+        d.cloud.normals =
+            Some(mesh_normals(&TriMesh { vertices: result.positions.clone(), triangles: d.triangles.clone() }));
+    }
+    timings.time("write", || pointweave::io::write(&args.output.output, d, &args.output.options()))?;
+    let (before, after) = (result.areas[0], *result.areas.last().expect("the area before the first step"));
+    let report = json!({
+        "command": "smooth",
+        "input": name,
+        "output": args.output.output.display().to_string(),
+        "kind": "mesh",
+        "mode": "minimal-surface",
+        "points": result.positions.len(),
+        "iterations": result.iterations,
+        "converged": result.converged,
+        "last_move": result.last_move,
+        "area_before": before,
+        "area_after": after,
+        "timings": timings.to_json(),
+    });
+    let mut summary = vec![format!(
+        "wrote {} (minimal surface of {} points: area {before:.6e} -> {after:.6e} in {} harmonic maps)",
+        args.output.output.display(),
+        result.positions.len(),
+        result.iterations
+    )];
+    if !result.converged {
+        summary.push(format!(
+            "warning: vertices still moved by {:.2e} of the diagonal after {} steps",
+            result.last_move, result.iterations
+        ));
     }
     emit(args.common.json, args.common.quiet, &report, &summary)
 }

@@ -51,6 +51,7 @@ pub mod kinds;
 pub mod lambda;
 pub mod limit;
 pub mod max_norm;
+pub mod minimal;
 pub mod morph;
 pub mod noise;
 pub mod quadrature;
@@ -66,6 +67,7 @@ pub use kinds::{
 };
 pub use lambda::{lambda_for_sse, Deviation, LambdaSearch, LambdaSearchParams};
 pub use max_norm::{smooth_max_norm, DeviationNorm, MaxNormParams, MaxNormResult};
+pub use minimal::{minimal_surface, MinimalSurface, MinimalSurfaceParams};
 pub use morph::ParameterizationMorph;
 pub use noise::{estimate_noise, estimate_surface_noise, NoiseEstimate, SurfaceNoise};
 pub use spectral::{SpectralRoot, SpectralTikhonov, SPECTRAL_MAX_FREE};
@@ -104,6 +106,9 @@ pub enum SmoothError {
         /// The length found.
         found: usize,
     },
+    /// A minimal surface was asked of a mesh without boundary edges.
+    #[error("the mesh has no boundary: a minimal surface needs a boundary to span")]
+    NoBoundary,
     /// No data columns.
     #[error("no data to smooth")]
     NoData,

@@ -768,10 +768,16 @@ mod tests {
         assert_ne!(lambda_for_sse(&mut auto, target, &normal).unwrap().solution.method, SolveMethod::Spectral);
     }
 
-    /// The crossover of module docs: `cargo test --release -p pointweave --lib crossover -- --ignored --nocapture`.
+    /// The crossover of module docs, a measurement rather than a test (minutes; CI runs the
+    /// ignored real-model tests, so it only measures when asked):
+    /// `POINTWEAVE_TIMINGS=1 cargo test --release -p pointweave --lib crossover -- --ignored --nocapture`.
     #[test]
-    #[ignore = "timing measurement, minutes"]
+    #[ignore = "timing measurement, minutes; set POINTWEAVE_TIMINGS=1"]
     fn crossover_timings() {
+        if std::env::var_os("POINTWEAVE_TIMINGS").is_none() {
+            eprintln!("crossover_timings: set POINTWEAVE_TIMINGS=1 to measure");
+            return;
+        }
         let time = |l: &CsrMatrix, data: &[Vec<f64>], options: &TikhonovOptions, target: f64, route: Route| {
             let mut best = (f64::INFINITY, 0usize, SolveMethod::Data, 0.0);
             let reps = if data[0].len() <= 200 { 25 } else { 3 };
