@@ -199,34 +199,7 @@ impl CsrMatrix {
     /// `Σ_r a_ri · (row r of A)`, accumulated in increasing `r`: the same bits for any thread
     /// count. `transpose` must be `A`'s ([`CsrMatrix::transpose`]).
     pub fn gram(&self, transpose: &CsrMatrix) -> CsrMatrix {
-        let n = self.cols;
-        let scratch = || (vec![0.0f64; n], vec![false; n], Vec::<u32>::new());
-        let built = CsrMatrix::try_from_row_fn(n, n, scratch, |(acc, seen, touched), i, row| {
-            touched.clear();
-            seen[i] = true;
-            touched.push(i as u32);
-            let (rs, ars) = transpose.row(i);
-            for (&r, &a_ri) in rs.iter().zip(ars) {
-                let (cols, vals) = self.row(r as usize);
-                for (&j, &v) in cols.iter().zip(vals) {
-                    if !seen[j as usize] {
-                        seen[j as usize] = true;
-                        touched.push(j);
-                    }
-                    acc[j as usize] += a_ri * v;
-                }
-            }
-            for &j in touched.iter() {
-                row.push((j, acc[j as usize]));
-                acc[j as usize] = 0.0;
-                seen[j as usize] = false;
-            }
-            Ok::<(), std::convert::Infallible>(())
-        });
-        match built {
-            Ok(m) => m.expect("columns are in range"),
-            Err(never) => match never {},
-        }
+        transpose.product(self, true)
     }
 
     /// `y_c = A x_c` for every vector of `xs` in one pass over the matrix (the matrix is read
@@ -260,11 +233,21 @@ impl CsrMatrix {
     /// # Panics
     /// If `cols != other.rows()` (a caller bug).
     pub fn mul_mat(&self, other: &CsrMatrix) -> CsrMatrix {
+        self.product(other, false)
+    }
+
+    /// `A B` by Gustavson's algorithm, rows in parallel, with every diagonal entry stored when
+    /// `keep_diagonal` (square results).
+    fn product(&self, other: &CsrMatrix, keep_diagonal: bool) -> CsrMatrix {
         assert_eq!(self.cols, other.rows(), "inner dimensions");
         let n = other.cols;
         let scratch = || (vec![0.0f64; n], vec![false; n], Vec::<u32>::new());
         let built = CsrMatrix::try_from_row_fn(self.rows(), n, scratch, |(acc, seen, touched), i, row| {
             touched.clear();
+            if keep_diagonal {
+                seen[i] = true;
+                touched.push(i as u32);
+            }
             let (ks, aks) = self.row(i);
             for (&k, &a_ik) in ks.iter().zip(aks) {
                 let (cols, vals) = other.row(k as usize);
