@@ -8,7 +8,7 @@
 use std::path::Path;
 
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -27,8 +27,8 @@ use pointweave::reconstruct::{
 };
 use pointweave::smooth::kinds::{columns, points_of};
 use pointweave::smooth::{
-    cloud_laplacian, feature_laplacian, mesh_laplacian, smooth as smooth_graph, Budget, CloudStencil, DeviationNorm,
-    FeatureParams,
+    cloud_laplacian, feature_laplacian, mesh_laplacian, minimal_surface as minimal_surface_of, smooth as smooth_graph,
+    Budget, CloudStencil, DeviationNorm, FeatureParams, MinimalSurfaceParams, MESH_WEIGHTS,
 };
 use pointweave::{Point3, PointCloud, TriMesh, Vector3};
 
@@ -325,7 +325,7 @@ fn mesh<'py>(
 
 /// Smoothing within a deviation budget; see the Python docstring.
 #[pyfunction]
-#[pyo3(signature = (points, faces=None, sigma=None, sse=None, lam=None, max_deviation=None, laplacian="isotropic", k=10, fixed_boundary=false))]
+#[pyo3(signature = (points, faces=None, sigma=None, sse=None, lam=None, max_deviation=None, laplacian="isotropic", k=None, fixed_boundary=false, fixed=None, data_weights=None, minimal_surface=false))]
 #[allow(clippy::too_many_arguments)]
 fn smooth<'py>(
     py: Python<'py>,
@@ -336,14 +336,50 @@ fn smooth<'py>(
     lam: Option<f64>,
     max_deviation: Option<f64>,
     laplacian: &str,
-    k: usize,
+    k: Option<usize>,
     fixed_boundary: bool,
+    fixed: Option<PyReadonlyArray1<'py, u32>>,
+    data_weights: Option<PyReadonlyArray1<'py, f64>>,
+    minimal_surface: bool,
 ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyAny>)> {
     let p = as_points(&points, "points")?;
     let faces = match &faces {
         Some(f) => Some(as_faces(f, p.len())?),
         None => None,
     };
+    let fixed: Vec<u32> = match &fixed {
+        Some(f) => f.as_slice().map_err(|_| fail("fixed must be C-contiguous"))?.to_vec(),
+        None => Vec::new(),
+    };
+    let data_weights: Option<Vec<f64>> = match &data_weights {
+        Some(w) => Some(w.as_slice().map_err(|_| fail("data_weights must be C-contiguous"))?.to_vec()),
+        None => None,
+    };
+    if minimal_surface {
+        let Some(f) = faces else { return Err(fail("minimal_surface applies to meshes (give faces)")) };
+        if sigma.is_some() || sse.is_some() || lam.is_some() || max_deviation.is_some() {
+            return Err(fail("minimal_surface takes no budget: it is the λ = ∞ limit with the boundary fixed"));
+        }
+        if !fixed.is_empty() || data_weights.is_some() || laplacian != "isotropic" || k.is_some() {
+            return Err(fail("minimal_surface takes no fixed, data_weights, laplacian or k"));
+        }
+        let mesh = TriMesh { vertices: p.to_vec(), triangles: f };
+        let r = py
+            .allow_threads(|| minimal_surface_of(&mesh, &MinimalSurfaceParams::default(), &NoProgress))
+            .map_err(fail)?;
+        let report = serde_json::json!({
+            "kind": "mesh",
+            "mode": "minimal-surface",
+            "points": p.len(),
+            "iterations": r.iterations,
+            "converged": r.converged,
+            "stop": r.stop,
+            "last_move": r.last_move,
+            "area_before": r.areas[0],
+            "area_after": r.areas.last(),
+        });
+        return Ok((points_array(py, &r.positions), to_py(py, &report)?));
+    }
     let budget = match (sigma, sse, lam, max_deviation) {
         (None, None, None, None) => Budget::SigmaAuto,
         (Some(s), None, None, None) => Budget::Sigma(s),
@@ -364,11 +400,18 @@ fn smooth<'py>(
         let mut graph = match &faces {
             Some(f) => {
                 let m = TriMesh { vertices: p.to_vec(), triangles: f.clone() };
-                mesh_laplacian(&m, WeightKind::MeanValue, fixed_boundary)
+                mesh_laplacian(&m, MESH_WEIGHTS, fixed_boundary)
             }
-            None => cloud_laplacian(p, CloudStencil::Knn { k }, WeightKind::Reciprocal),
+            None => {
+                let stencil = k.map_or(CloudStencil::KNN, |k| CloudStencil::KNN.with_k(k));
+                cloud_laplacian(p, stencil, stencil.default_weights())
+            }
         }
         .map_err(|e| e.to_string())?;
+        graph.hold_input_points(&fixed, p.len()).map_err(|e| e.to_string())?;
+        if let Some(w) = &data_weights {
+            graph.weigh_input_points(w, p.len()).map_err(|e| e.to_string())?;
+        }
         let data = graph.restrict(&columns(p));
         if feature {
             let lf = feature_laplacian(&graph.laplacian, &data, graph.shape_dim, &FeatureParams::default())
@@ -381,6 +424,8 @@ fn smooth<'py>(
         let report = serde_json::json!({
             "kind": if faces.is_some() { "mesh" } else { "cloud" },
             "points": p.len(),
+            "fixed_points": graph.held_input_points(p.len()),
+            "data_weights": data_weights.is_some(),
             "lambda": if r.lambda.is_finite() { serde_json::json!(r.lambda) } else { serde_json::json!("inf") },
             "sigma": r.noise.as_ref().map(|e| e.sigma).or(sigma),
             "sse": r.sse,

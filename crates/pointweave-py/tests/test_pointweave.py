@@ -171,6 +171,40 @@ def test_smooth_matches_the_cli_and_meets_its_budget(tmp_path, cli):
     assert report["kind"] == "mesh" and smoothed_mesh.shape == noisy.shape
 
 
+def test_smooth_fixed_points_data_weights_and_minimal_surface_match_the_cli(tmp_path, cli):
+    rng = np.random.default_rng(9)
+    noisy = sphere(2000) + rng.normal(0, 0.01, (2000, 3))
+    write_xyz(tmp_path / "n.xyz", noisy)
+    fixed = np.arange(0, 2000, 7)
+    weights = rng.uniform(0.5, 2.0, 2000)
+    (tmp_path / "fixed.txt").write_text("\n".join(map(str, fixed)) + "\n")
+    (tmp_path / "w.txt").write_text("\n".join(f"{w:.17g}" for w in weights) + "\n")
+    cli_report = run(cli, "smooth", tmp_path / "n.xyz", "-o", tmp_path / "s.ply", "--sigma", "0.01",
+                     "--fixed", tmp_path / "fixed.txt", "--data-weights", tmp_path / "w.txt")
+    out, report = pw.smooth(noisy, sigma=0.01, fixed=fixed, data_weights=weights)
+    np.testing.assert_allclose(out, pw.read(tmp_path / "s.ply")["points"], atol=1e-12)
+    assert report["lambda"] == cli_report["lambda"] and report["target_met"]
+    assert report["fixed_points"] == len(fixed)
+    np.testing.assert_array_equal(out[fixed], noisy[fixed])
+    with pytest.raises(pw.PointweaveError, match="fixed point 2000 does not exist"):
+        pw.smooth(noisy, fixed=[2000])
+    with pytest.raises(pw.PointweaveError, match="point 3 has data weight"):
+        pw.smooth(noisy, data_weights=np.where(np.arange(2000) == 3, -1.0, 1.0))
+    # A bumped disc relaxes towards the minimal surface spanning its boundary: the area drops.
+    p = disc(1500)
+    faces, _ = pw.mesh(p)
+    bumpy = p.copy()
+    bumpy[:, 2] = 0.2 * (1 - (p[:, 0] ** 2 + p[:, 1] ** 2))
+    pw.write(tmp_path / "b.ply", bumpy, faces=faces)
+    cli_report = run(cli, "smooth", tmp_path / "b.ply", "-o", tmp_path / "f.ply", "--minimal-surface")
+    flat, report = pw.smooth(bumpy, faces=faces, minimal_surface=True)
+    np.testing.assert_allclose(flat, pw.read(tmp_path / "f.ply")["points"], atol=1e-12)
+    assert report["iterations"] == cli_report["iterations"] and report["stop"] == cli_report["stop"]
+    assert report["area_after"] < report["area_before"]
+    with pytest.raises(pw.PointweaveError, match="minimal_surface applies to meshes"):
+        pw.smooth(bumpy, minimal_surface=True)
+
+
 def test_parameterize_matches_the_cli(tmp_path, cli):
     p = disc(2000)
     faces, _ = pw.mesh(p)

@@ -172,6 +172,31 @@ pub fn assert_snap_promises(r: &pointweave::reconstruct::SnapResult, points: &[P
     assert_eq!(t.referenced_vertices, r.points_used);
 }
 
+/// The Tikhonov filter-factor oracle of ALGORITHMS.md §9.9 on the n-cycle (`n ≥ 64`) with the
+/// uniform row-normalized Laplacian `L = I − (S + Sᵀ)/2`: the Fourier mode
+/// `cos(2πki/n)` is an eigenvector of `LᵀL` with eigenvalue `μ_k²`, `μ_k = 1 − cos(2πk/n)`, so the
+/// smoothed signal is the mode times `1/(1 + λμ_k²)`. `solve(signal, λ)` returns the smoothed
+/// signal; every entry must agree to `1e-12` for `k ∈ {1, 3, 10, 32}` and
+/// `λ ∈ {0.1, 1, 37, 10⁴}`.
+///
+/// # Panics
+/// On the first entry that does not agree, naming `k`, `λ` and the index.
+pub fn assert_cycle_filter_factors(n: usize, mut solve: impl FnMut(&[f64], f64) -> Vec<f64>) {
+    use std::f64::consts::PI;
+    assert!(n >= 64, "the modes up to k = 32 need n ≥ 64");
+    for k in [1usize, 3, 10, 32] {
+        let signal: Vec<f64> = (0..n).map(|i| (2.0 * PI * (k * i) as f64 / n as f64).cos()).collect();
+        let mu = 1.0 - (2.0 * PI * k as f64 / n as f64).cos();
+        for lambda in [0.1, 1.0, 37.0, 1e4] {
+            let x = solve(&signal, lambda);
+            let factor = 1.0 / (1.0 + lambda * mu * mu);
+            for (i, (x, s)) in x.iter().zip(&signal).enumerate() {
+                assert!((x - factor * s).abs() <= 1e-12, "k {k} λ {lambda} i {i}: {x} vs {}", factor * s);
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -57,23 +57,9 @@ fn closed_polyline_laplacian(points: &[Point3]) -> CsrMatrix {
 fn cycle_filter_factors_are_exact() {
     let n = 64;
     let l = cycle_laplacian(n);
-    for k in [1usize, 3, 10, 32] {
-        let signal: Vec<f64> = (0..n).map(|i| (2.0 * PI * (k * i) as f64 / n as f64).cos()).collect();
-        let mu = 1.0 - (2.0 * PI * k as f64 / n as f64).cos();
-        let mut s = solver(&l, std::slice::from_ref(&signal));
-        for lambda in [0.1, 1.0, 37.0, 1e4] {
-            let x = s.solve(lambda).unwrap();
-            let factor = 1.0 / (1.0 + lambda * mu * mu);
-            for i in 0..n {
-                assert!(
-                    (x.x[0][i] - factor * signal[i]).abs() <= 1e-12,
-                    "k {k} λ {lambda} i {i}: {} vs {}",
-                    x.x[0][i],
-                    factor * signal[i]
-                );
-            }
-        }
-    }
+    pointweave_testkit::oracles::assert_cycle_filter_factors(n, |signal, lambda| {
+        solver(&l, &[signal.to_vec()]).solve(lambda).unwrap().x.remove(0)
+    });
 }
 
 #[test]

@@ -28,7 +28,7 @@ use pointweave::progress::Progress;
 use pointweave::smooth::kinds::{columns, points_of};
 use pointweave::smooth::{
     cloud_laplacian, feature_laplacian, mesh_laplacian, polyline_laplacian, signal_laplacian, smooth, Budget,
-    CloudStencil, FeatureParams, Junctions, SmoothSolver, SmoothingGraph,
+    CloudStencil, FeatureParams, Junctions, SmoothSolver, SmoothingGraph, CURVE_WEIGHTS, MESH_WEIGHTS,
 };
 use pointweave::{Point3, TriMesh, Vector3};
 use serde_json::json;
@@ -183,15 +183,24 @@ fn weight_kind(args: &SmoothArgs, kind: Kind) -> Result<WeightKind, UsageError> 
             k.name()
         )))
         }
-        (None, Kind::Mesh) => WeightKind::MeanValue,
-        (None, Kind::Cloud) if args.stencil == StencilArg::Delaunay => WeightKind::MeanValue,
+        (None, Kind::Mesh) => MESH_WEIGHTS,
+        (None, Kind::Cloud) => cloud_stencil(args).default_weights(),
         (None, Kind::Signal) => WeightKind::Uniform,
-        (None, _) => WeightKind::Reciprocal,
+        (None, Kind::Curves) => CURVE_WEIGHTS,
     };
     if kind == Kind::Signal && w != WeightKind::Uniform {
         return Err(UsageError("a signal's samples are equally spaced: only --weights uniform applies".into()));
     }
     Ok(w)
+}
+
+/// The cloud stencil of `--stencil` and `--k` (the library's default k when not given).
+fn cloud_stencil(args: &SmoothArgs) -> CloudStencil {
+    let stencil = match args.stencil {
+        StencilArg::Knn => CloudStencil::KNN,
+        StencilArg::Delaunay => CloudStencil::DELAUNAY,
+    };
+    args.k.map_or(stencil, |k| stencil.with_k(k))
 }
 
 /// λ in a JSON report: the number, or `"inf"` for the limit.
@@ -345,45 +354,6 @@ fn check_fixed(path: &Path, indices: Vec<(u64, usize)>, n: usize, noun: &str) ->
         .collect()
 }
 
-/// Holds the input points `fixed` (besides the graph's own fixed points) and gives the input
-/// points the data weights `weights`, through the graph's merging of a cloud's duplicates
-/// (module docs).
-fn hold_and_weigh(graph: &mut SmoothingGraph, fixed: &[u32], weights: Option<&[f64]>) {
-    if !fixed.is_empty() {
-        let vertices: Vec<u32> = match &graph.vertex_of {
-            None => fixed.to_vec(),
-            Some(of) => fixed.iter().map(|&i| of[i as usize]).collect(),
-        };
-        graph.fixed.extend(vertices);
-        graph.fixed.sort_unstable();
-        graph.fixed.dedup();
-    }
-    if let Some(w) = weights {
-        graph.weights = Some(match &graph.vertex_of {
-            None => w.to_vec(),
-            Some(of) => {
-                let mut w2 = vec![0.0; graph.laplacian.rows()];
-                for (&v, &wi) in of.iter().zip(w) {
-                    w2[v as usize] += wi * wi;
-                }
-                w2.into_iter().map(f64::sqrt).collect()
-            }
-        });
-    }
-}
-
-/// The number of input points the graph holds fixed (every copy of a fixed duplicate).
-fn held_input_points(graph: &SmoothingGraph, points: usize) -> usize {
-    let mut held = vec![false; graph.laplacian.rows()];
-    for &v in &graph.fixed {
-        held[v as usize] = true;
-    }
-    match &graph.vertex_of {
-        None => held.iter().filter(|&&h| h).count(),
-        Some(of) => of.iter().take(points).filter(|&&v| held[v as usize]).count(),
-    }
-}
-
 /// Runs `smooth`.
 ///
 /// # Errors
@@ -470,18 +440,17 @@ pub fn run(args: SmoothArgs) -> anyhow::Result<()> {
             }
             Kind::Cloud => {
                 let d = dataset.as_ref().expect("read");
-                let stencil = match args.stencil {
-                    StencilArg::Knn => CloudStencil::Knn { k: args.k.unwrap_or(10) },
-                    StencilArg::Delaunay => CloudStencil::Delaunay { k: args.k.unwrap_or(16) },
-                };
-                cloud_laplacian(&d.cloud.positions, stencil, weights)?
+                cloud_laplacian(&d.cloud.positions, cloud_stencil(&args), weights)?
             }
         })
     });
     bar.finish();
     let mut graph = graph.map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
-    hold_and_weigh(&mut graph, &fixed_input, data_weights.as_deref());
-    let held = held_input_points(&graph, points);
+    graph.hold_input_points(&fixed_input, points).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+    if let Some(w) = &data_weights {
+        graph.weigh_input_points(w, points).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+    }
+    let held = graph.held_input_points(points);
     let full: Vec<Vec<f64>> = match (&dataset, &signal) {
         (_, Some(v)) => vec![v.clone()],
         (Some(d), _) => {
@@ -624,12 +593,10 @@ fn minimal_surface_run(
     mut timings: Timings,
     bar: &Bar,
 ) -> anyhow::Result<()> {
-    bar.start("minimal surface", 0);
     let mesh = TriMesh { vertices: d.cloud.positions.clone(), triangles: d.triangles.clone() };
     let result = timings.time("minimal_surface", || {
-        pointweave::smooth::minimal_surface(&mesh, &pointweave::smooth::MinimalSurfaceParams::default())
+        pointweave::smooth::minimal_surface(&mesh, &pointweave::smooth::MinimalSurfaceParams::default(), bar)
     })?;
-    bar.finish();
     d.cloud.positions = result.positions.clone();
     if d.cloud.normals.is_some() {
         d.cloud.normals =
@@ -646,6 +613,7 @@ fn minimal_surface_run(
         "points": result.positions.len(),
         "iterations": result.iterations,
         "converged": result.converged,
+        "stop": result.stop,
         "last_move": result.last_move,
         "area_before": before,
         "area_after": after,

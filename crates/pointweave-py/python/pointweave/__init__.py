@@ -155,20 +155,27 @@ def smooth(
     lam: Optional[float] = None,
     max_deviation: Optional[float] = None,
     laplacian: str = "isotropic",
-    k: int = 10,
+    k: Optional[int] = None,
     fixed_boundary: bool = False,
+    fixed: Any = None,
+    data_weights: Any = None,
+    minimal_surface: bool = False,
 ) -> Tuple[np.ndarray, Dict[str, Any]]:
     """The smoothest points within a deviation budget (Tikhonov regularization of the graph
-    Laplacian, thesis chapter 9).
+    Laplacian, thesis chapter 9), as ``pointweave smooth``.
 
     The budget is one of: ``sigma`` (the noise level per coordinate; ``"auto"``, the default,
     estimates it), ``sse`` (the sum of squared deviations), ``lam`` (λ itself, ``float("inf")``
     for the limit), ``max_deviation`` (every point within this distance of its data). A point
     cloud is smoothed on its k-nearest-neighbour graph (reciprocal weights); with ``faces``, a
     mesh on its 1-rings (mean value weights), its boundary kept if ``fixed_boundary``.
-    ``laplacian="feature"`` preserves creases. Returns ``(smoothed points (n, 3), report)``; the
-    report holds λ, the SSE reached and its target, the maximum deviation, roughness before and
-    after, and the solver.
+    ``k`` defaults to the library's (10). ``fixed``: indices of points held where they are;
+    ``data_weights``: one positive weight per point (how strongly it is held to its data).
+    ``laplacian="feature"`` preserves creases. ``minimal_surface=True`` (with ``faces``, no
+    budget) returns the discrete minimal surface spanning the mesh's boundary instead. Returns
+    ``(smoothed points (n, 3), report)``; the report holds λ, the SSE reached and its target, the
+    maximum deviation, roughness before and after, the fixed points, and the solver (for a
+    minimal surface: the steps, why it stopped and the area before and after).
     """
     budgets = [b for b in (sse, lam, max_deviation) if b is not None]
     if sigma == "auto" or sigma is None:
@@ -178,6 +185,19 @@ def smooth(
     else:
         s = float(sigma)
     f = None if faces is None else _faces(faces)
+    fx = None
+    if fixed is not None:
+        fx = np.asarray(fixed).reshape(-1)
+        if fx.size and not np.issubdtype(fx.dtype, np.integer):
+            raise PointweaveError(f"fixed must hold integer point indices, got {fx.dtype}")
+        if fx.size and (fx.min() < 0 or fx.max() > np.iinfo(np.uint32).max):
+            raise PointweaveError("fixed point indices must be in 0 .. 2^32 - 1")
+        fx = np.ascontiguousarray(fx, dtype=np.uint32)
+    w = None
+    if data_weights is not None:
+        w = np.ascontiguousarray(np.asarray(data_weights, dtype=np.float64).reshape(-1))
+    if minimal_surface and sigma != "auto" and sigma is not None:
+        raise PointweaveError("minimal_surface takes no budget: it is the λ = ∞ limit with the boundary fixed")
     return _native.smooth(
         _points(points),
         f,
@@ -186,8 +206,11 @@ def smooth(
         None if lam is None else float(lam),
         None if max_deviation is None else float(max_deviation),
         laplacian,
-        int(k),
+        None if k is None else int(k),
         bool(fixed_boundary),
+        fx,
+        w,
+        bool(minimal_surface),
     )
 
 

@@ -49,8 +49,11 @@ def smooth(
     lam: Optional[float] = None,
     max_deviation: Optional[float] = None,
     laplacian: str = "isotropic",
-    k: int = 10,
+    k: Optional[int] = None,
     fixed_boundary: bool = False,
+    fixed: Optional[npt.NDArray[np.uint32]] = None,
+    data_weights: Optional[npt.NDArray[np.float64]] = None,
+    minimal_surface: bool = False,
 ) -> Tuple[npt.NDArray[np.float64], Dict[str, Any]]: ...
 def parameterize(
     vertices: npt.NDArray[np.float64],

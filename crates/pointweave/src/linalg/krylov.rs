@@ -75,16 +75,8 @@ pub(crate) fn residual(a: &CsrMatrix, x: &[f64], b: &[f64]) -> Vec<f64> {
 
 /// The inverse diagonal (Jacobi preconditioner), or the first row without a usable diagonal.
 fn inverse_diagonal(a: &CsrMatrix) -> Result<Vec<f64>, usize> {
-    (0..a.rows())
-        .map(|i| {
-            let d = a.get(i, i);
-            if d != 0.0 && d.is_finite() {
-                Ok(1.0 / d)
-            } else {
-                Err(i)
-            }
-        })
-        .collect()
+    let diagonal: Vec<f64> = (0..a.rows()).map(|i| a.get(i, i)).collect();
+    Jacobi::from_diagonal(&diagonal).map(|j| j.inv_diag)
 }
 
 fn finish(
@@ -190,6 +182,20 @@ impl Jacobi {
     /// The row index.
     pub fn new(a: &CsrMatrix) -> Result<Self, usize> {
         inverse_diagonal(a).map(|inv_diag| Jacobi { inv_diag })
+    }
+
+    /// The inverse of a given diagonal (of an operator not stored as a matrix), or the first
+    /// entry that is not usable (zero or not finite).
+    ///
+    /// # Errors
+    /// The index of that entry.
+    pub fn from_diagonal(diagonal: &[f64]) -> Result<Self, usize> {
+        diagonal
+            .iter()
+            .enumerate()
+            .map(|(i, &d)| if d != 0.0 && d.is_finite() { Ok(1.0 / d) } else { Err(i) })
+            .collect::<Result<Vec<f64>, usize>>()
+            .map(|inv_diag| Jacobi { inv_diag })
     }
 }
 

@@ -91,11 +91,42 @@ pub enum CloudStencil {
     },
 }
 
-impl Default for CloudStencil {
-    fn default() -> Self {
-        CloudStencil::Knn { k: 10 }
+impl CloudStencil {
+    /// The default kNN stencil: k = 10.
+    pub const KNN: CloudStencil = CloudStencil::Knn { k: 10 };
+    /// The default Delaunay stencil: stars of the 16 nearest neighbours.
+    pub const DELAUNAY: CloudStencil = CloudStencil::Delaunay { k: 16 };
+
+    /// The same stencil with another `k`.
+    pub fn with_k(self, k: usize) -> CloudStencil {
+        match self {
+            CloudStencil::Knn { .. } => CloudStencil::Knn { k },
+            CloudStencil::Delaunay { .. } => CloudStencil::Delaunay { k },
+        }
+    }
+
+    /// The default weights of this stencil: reciprocal distances on kNN (no ring order), mean
+    /// value on the Delaunay stars (positive, and exact on planar rings).
+    pub fn default_weights(self) -> WeightKind {
+        match self {
+            CloudStencil::Knn { .. } => WeightKind::Reciprocal,
+            CloudStencil::Delaunay { .. } => WeightKind::MeanValue,
+        }
     }
 }
+
+impl Default for CloudStencil {
+    fn default() -> Self {
+        CloudStencil::KNN
+    }
+}
+
+/// The default weights of a mesh's 1-rings: mean value (positive on every ring, unlike the
+/// cotangent weights on obtuse triangles).
+pub const MESH_WEIGHTS: WeightKind = WeightKind::MeanValue;
+/// The default weights of polylines and curve networks: the chord-ratio reciprocal weights of
+/// ALGORITHMS.md §9.2.
+pub const CURVE_WEIGHTS: WeightKind = WeightKind::Reciprocal;
 
 /// What to do with the junctions of a curve network.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
@@ -433,6 +464,64 @@ pub fn signal_laplacian(n: usize) -> SmoothingGraph {
 }
 
 impl SmoothingGraph {
+    /// Holds the input points `fixed` (besides the graph's own fixed points): a cloud's
+    /// duplicate holds its graph vertex, so every copy of it.
+    ///
+    /// # Errors
+    /// [`SmoothError::FixedOutOfRange`] for an index that is not an input point (of `points`).
+    pub fn hold_input_points(&mut self, fixed: &[u32], points: usize) -> Result<(), SmoothError> {
+        if let Some(&index) = fixed.iter().find(|&&i| i as usize >= points) {
+            return Err(SmoothError::FixedOutOfRange { index, points });
+        }
+        self.fixed.extend(fixed.iter().map(|&i| self.vertex_of.as_ref().map_or(i, |of| of[i as usize])));
+        self.fixed.sort_unstable();
+        self.fixed.dedup();
+        Ok(())
+    }
+
+    /// Gives the input points the data weights `ω_i`: a cloud's copies merged into one graph
+    /// vertex weigh `√Σ ω_i²` together (the same data term as the copies apart; unit weights
+    /// give the multiplicity weights the graph starts with).
+    ///
+    /// # Errors
+    /// [`SmoothError::LengthMismatch`] unless there is one weight per input point (`points`);
+    /// [`SmoothError::BadWeight`] for a weight that is not positive and finite, or whose square
+    /// is not.
+    pub fn weigh_input_points(&mut self, weights: &[f64], points: usize) -> Result<(), SmoothError> {
+        if weights.len() != points {
+            return Err(SmoothError::LengthMismatch { what: "data weights", expected: points, found: weights.len() });
+        }
+        if let Some((point, &weight)) =
+            weights.iter().enumerate().find(|(_, &w)| !(w > 0.0 && w.is_finite() && (w * w).is_finite() && w * w > 0.0))
+        {
+            return Err(SmoothError::BadWeight { point, weight });
+        }
+        self.weights = Some(match &self.vertex_of {
+            None => weights.to_vec(),
+            Some(of) => {
+                let mut w2 = vec![0.0; self.laplacian.rows()];
+                for (&v, &wi) in of.iter().zip(weights) {
+                    w2[v as usize] += wi * wi;
+                }
+                w2.into_iter().map(f64::sqrt).collect()
+            }
+        });
+        Ok(())
+    }
+
+    /// The number of the `points` input points the graph holds fixed (every copy of a fixed
+    /// duplicate).
+    pub fn held_input_points(&self, points: usize) -> usize {
+        let mut held = vec![false; self.laplacian.rows()];
+        for &v in &self.fixed {
+            held[v as usize] = true;
+        }
+        match &self.vertex_of {
+            None => held.iter().filter(|&&h| h).count(),
+            Some(of) => of.iter().take(points).filter(|&&v| held[v as usize]).count(),
+        }
+    }
+
     /// `data` (`s` columns over the input points) restricted to the graph's vertices.
     pub fn restrict(&self, data: &[Vec<f64>]) -> Vec<Vec<f64>> {
         match &self.vertices {

@@ -90,6 +90,8 @@ pub struct LambdaSearchParams {
     /// used CG at [`SEARCH_CG_TOLERANCE`]. Default off: it costs about one more solve and moves
     /// the result by about 1e-8 of its displacement.
     pub polish: bool,
+    /// Which search runs (default [`SearchRoute::Auto`]).
+    pub route: SearchRoute,
 }
 
 impl Default for LambdaSearchParams {
@@ -101,8 +103,25 @@ impl Default for LambdaSearchParams {
             start: 1.0,
             model: true,
             polish: false,
+            route: SearchRoute::Auto,
         }
     }
+}
+
+/// Which λ search [`lambda_for_sse`] runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SearchRoute {
+    /// The spectral route up to [`SPECTRAL_MAX_FREE`] free unknowns of a full-SSE target with
+    /// the automatic solver (the measured break-even, `super::spectral`), the sparse search
+    /// otherwise.
+    #[default]
+    Auto,
+    /// Bracket and Illinois, one sparse solve per trial (started from the quadrature model when
+    /// [`LambdaSearchParams::model`] is on).
+    Sparse,
+    /// The closed form of the dense GSVD whatever the size (`O(n³)` time, `O(n²)` memory), the
+    /// sparse search should the decomposition fail.
+    Spectral,
 }
 
 /// The outcome of a λ search.
@@ -133,26 +152,11 @@ pub fn lambda_for_sse(
     target: f64,
     params: &LambdaSearchParams,
 ) -> Result<LambdaSearch, SmoothError> {
-    let route = if takes_spectral_route(solver, params) { Route::Spectral } else { Route::Sparse };
-    lambda_for_sse_by(solver, target, params, route)
-}
-
-/// Which search [`lambda_for_sse_by`] runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) enum Route {
-    /// Bracket and Illinois, one sparse solve per trial.
-    Sparse,
-    /// The spectral route (whatever the size), the sparse search should the decomposition fail.
-    Spectral,
-}
-
-/// [`lambda_for_sse`] by the given route (the tests and the crossover measurement compare them).
-pub(super) fn lambda_for_sse_by(
-    solver: &mut TikhonovSolver,
-    target: f64,
-    params: &LambdaSearchParams,
-    route: Route,
-) -> Result<LambdaSearch, SmoothError> {
+    let route = match params.route {
+        SearchRoute::Auto if takes_spectral_route(solver, params) => SearchRoute::Spectral,
+        SearchRoute::Auto => SearchRoute::Sparse,
+        route => route,
+    };
     let tolerance = solver.cg_tolerance();
     solver.set_cg_tolerance(SEARCH_CG_TOLERANCE.max(tolerance));
     let search = search(solver, target, params, route);
@@ -180,7 +184,7 @@ fn search(
     solver: &mut TikhonovSolver,
     target: f64,
     params: &LambdaSearchParams,
-    route: Route,
+    route: SearchRoute,
 ) -> Result<LambdaSearch, SmoothError> {
     if !(target >= 0.0 && target.is_finite()) {
         return Err(SmoothError::BadTarget { what: "SSE target", value: target });
@@ -209,7 +213,7 @@ fn search(
             return Ok(LambdaSearch { solution: limit, target, limit_sse, evaluations, met });
         }
     }
-    if route == Route::Spectral {
+    if route == SearchRoute::Spectral {
         if let Ok(spectral) = SpectralTikhonov::new(solver) {
             // The root of the closed form (∞ where round-off puts it at or above the exact limit's
             // SSE: the largest finite λ then), solved once.

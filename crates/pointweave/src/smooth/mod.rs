@@ -64,10 +64,11 @@ pub use average::{average_clouds, AverageResult, Pairing};
 pub use feature::{feature_laplacian, FeatureLaplacian, FeatureParams};
 pub use kinds::{
     cloud_laplacian, mesh_laplacian, polyline_laplacian, signal_laplacian, CloudStencil, Junctions, SmoothingGraph,
+    CURVE_WEIGHTS, MESH_WEIGHTS,
 };
-pub use lambda::{lambda_for_sse, Deviation, LambdaSearch, LambdaSearchParams};
+pub use lambda::{lambda_for_sse, Deviation, LambdaSearch, LambdaSearchParams, SearchRoute};
 pub use max_norm::{smooth_max_norm, DeviationNorm, MaxNormParams, MaxNormResult};
-pub use minimal::{minimal_surface, MinimalSurface, MinimalSurfaceParams};
+pub use minimal::{minimal_surface, MinimalSurface, MinimalSurfaceParams, MinimalSurfaceStop};
 pub use morph::ParameterizationMorph;
 pub use noise::{estimate_noise, estimate_surface_noise, NoiseEstimate, SurfaceNoise};
 pub use spectral::{SpectralRoot, SpectralTikhonov, SPECTRAL_MAX_FREE};

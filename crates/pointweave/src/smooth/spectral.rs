@@ -58,9 +58,10 @@
 //! (or warm-started CG solves) of a matrix whose factor grows about linearly for curves and
 //! like `n^1.5` for surfaces. Once decomposed, every λ is cheap; but a search needs only about
 //! ten λ, so the route wins only where the decomposition is cheaper than those few sparse
-//! solves. Measured (release build, 2 shared cores, the `#[ignore]`d test `crossover_timings`
-//! below: the whole λ search each way for a full-SSE target `nσ²`, the solver built
-//! beforehand; best of 25 runs up to n = 128, of 3 above; milliseconds, sparse / spectral):
+//! solves. Measured (release build, 2 shared cores, the whole λ search each way for a full-SSE
+//! target `nσ²`, the solver built beforehand; best of 25 runs up to n = 128, of 3 above;
+//! milliseconds, sparse / spectral; `cargo bench -p pointweave-benches --bench smooth` repeats
+//! it):
 //!
 //! ```text
 //! n       closed circle (σ 0.02)   open arc, fixed ends (σ 0.02)   noisy sphere, 10-NN (σ 0.01)
@@ -466,10 +467,9 @@ mod tests {
     use super::*;
     use crate::laplacian::{laplacian, Normalization, Stencils, WeightKind};
     use crate::smooth::kinds::columns;
-    use crate::smooth::lambda::{lambda_for_sse_by, Route};
     use crate::smooth::{
         cloud_laplacian, lambda_for_sse, polyline_laplacian, CloudStencil, Deviation, FixedPoints, Junctions,
-        LambdaSearchParams, SmoothSolver, TikhonovOptions,
+        LambdaSearchParams, SearchRoute, SmoothSolver, TikhonovOptions,
     };
     use crate::types::{Point3, Polyline};
 
@@ -616,24 +616,10 @@ mod tests {
         for k in 0..n {
             assert!((mu[k] - exact[k]).abs() <= 1e-14 * exact[k].max(1e-2), "μ {k}: {} vs {}", mu[k], exact[k]);
         }
-        for k in [1usize, 3, 10, 32] {
-            let signal: Vec<f64> = (0..n).map(|i| (2.0 * PI * (k * i) as f64 / n as f64).cos()).collect();
-            let mu = 1.0 - (2.0 * PI * k as f64 / n as f64).cos();
-            let prepared = TikhonovSolver::new(&l, std::slice::from_ref(&signal), &TikhonovOptions::default()).unwrap();
-            let spectral = SpectralTikhonov::new(&prepared).unwrap();
-            for lambda in [0.1, 1.0, 37.0, 1e4] {
-                let x = spectral.solve(lambda).unwrap();
-                let factor = 1.0 / (1.0 + lambda * mu * mu);
-                for i in 0..n {
-                    assert!(
-                        (x.x[0][i] - factor * signal[i]).abs() <= 1e-12,
-                        "k {k} λ {lambda} i {i}: {} vs {}",
-                        x.x[0][i],
-                        factor * signal[i]
-                    );
-                }
-            }
-        }
+        pointweave_testkit::oracles::assert_cycle_filter_factors(n, |signal, lambda| {
+            let prepared = TikhonovSolver::new(&l, &[signal.to_vec()], &TikhonovOptions::default()).unwrap();
+            SpectralTikhonov::new(&prepared).unwrap().solve(lambda).unwrap().x.remove(0)
+        });
     }
 
     #[test]
@@ -658,7 +644,9 @@ mod tests {
             let auto = TikhonovOptions { solver: SmoothSolver::Auto, ..options };
             let mut prepared = TikhonovSolver::new(&l, &data, &auto).unwrap();
             let params = LambdaSearchParams::default();
-            let found = lambda_for_sse_by(&mut prepared, target, &params, Route::Spectral).unwrap();
+            let found =
+                lambda_for_sse(&mut prepared, target, &LambdaSearchParams { route: SearchRoute::Spectral, ..params })
+                    .unwrap();
             assert_eq!(found.solution.method, SolveMethod::Spectral, "{name}");
             assert!(
                 found.met && (found.solution.sse / target - 1.0).abs() <= 1e-3,
@@ -672,12 +660,19 @@ mod tests {
                 found.solution.sse
             );
             let tight = LambdaSearchParams { tolerance: 1e-10, ..params };
-            let reference = lambda_for_sse_by(&mut sparse, target, &tight, Route::Sparse).unwrap();
+            let reference =
+                lambda_for_sse(&mut sparse, target, &LambdaSearchParams { route: SearchRoute::Sparse, ..tight })
+                    .unwrap();
             assert_eq!(reference.solution.method, SolveMethod::Cholesky, "{name}");
             let (a, b) = (found.solution.lambda, reference.solution.lambda);
             assert!((a / b - 1.0).abs() <= 1e-6, "{name}: λ {a} vs sparse {b}");
             // A small target, as for the sparse search.
-            let small = lambda_for_sse_by(&mut prepared, target * 1e-4, &params, Route::Spectral).unwrap();
+            let small = lambda_for_sse(
+                &mut prepared,
+                target * 1e-4,
+                &LambdaSearchParams { route: SearchRoute::Spectral, ..params },
+            )
+            .unwrap();
             assert!(small.met && small.solution.lambda < a, "{name}: small target");
         }
     }
@@ -717,7 +712,12 @@ mod tests {
             let params = LambdaSearchParams::default();
             let limit = prepared.solve(f64::INFINITY).unwrap().sse;
             for target in [limit, 2.0 * limit] {
-                let found = lambda_for_sse_by(&mut prepared, target, &params, Route::Spectral).unwrap();
+                let found = lambda_for_sse(
+                    &mut prepared,
+                    target,
+                    &LambdaSearchParams { route: SearchRoute::Spectral, ..params },
+                )
+                .unwrap();
                 assert_eq!(found.solution.lambda, f64::INFINITY, "{name}");
                 assert_eq!(found.solution.method, SolveMethod::Limit, "{name}");
                 assert!(found.met, "{name}");
@@ -729,9 +729,16 @@ mod tests {
             let near = spectral.lambda_for_sse(0.99 * limit);
             assert!(near.lambda.is_finite() && (near.sse / (0.99 * limit) - 1.0).abs() <= 1e-9, "{name}: {near:?}");
             drop(spectral);
-            let zero = lambda_for_sse_by(&mut prepared, 0.0, &params, Route::Spectral).unwrap();
+            let zero =
+                lambda_for_sse(&mut prepared, 0.0, &LambdaSearchParams { route: SearchRoute::Spectral, ..params })
+                    .unwrap();
             assert_eq!((zero.solution.method, zero.solution.sse), (SolveMethod::Data, 0.0), "{name}");
-            assert!(lambda_for_sse_by(&mut prepared, -1.0, &params, Route::Spectral).is_err());
+            assert!(lambda_for_sse(
+                &mut prepared,
+                -1.0,
+                &LambdaSearchParams { route: SearchRoute::Spectral, ..params }
+            )
+            .is_err());
         }
     }
 
@@ -766,77 +773,5 @@ mod tests {
         assert_ne!(lambda_for_sse(&mut chol, target, &params).unwrap().solution.method, SolveMethod::Spectral);
         let normal = LambdaSearchParams { deviation: Deviation::Normal, ..params };
         assert_ne!(lambda_for_sse(&mut auto, target, &normal).unwrap().solution.method, SolveMethod::Spectral);
-    }
-
-    /// The crossover of module docs, a measurement rather than a test (minutes; CI runs the
-    /// ignored real-model tests, so it only measures when asked):
-    /// `POINTWEAVE_TIMINGS=1 cargo test --release -p pointweave --lib crossover -- --ignored --nocapture`.
-    #[test]
-    #[ignore = "timing measurement, minutes; set POINTWEAVE_TIMINGS=1"]
-    fn crossover_timings() {
-        if std::env::var_os("POINTWEAVE_TIMINGS").is_none() {
-            eprintln!("crossover_timings: set POINTWEAVE_TIMINGS=1 to measure");
-            return;
-        }
-        let time = |l: &CsrMatrix, data: &[Vec<f64>], options: &TikhonovOptions, target: f64, route: Route| {
-            let mut best = (f64::INFINITY, 0usize, SolveMethod::Data, 0.0);
-            let reps = if data[0].len() <= 200 { 25 } else { 3 };
-            for _ in 0..reps {
-                let mut s = TikhonovSolver::new(l, data, options).unwrap();
-                let start = Instant::now();
-                let r = lambda_for_sse_by(&mut s, target, &LambdaSearchParams::default(), route).unwrap();
-                let t = start.elapsed().as_secs_f64();
-                assert!(r.met);
-                if t < best.0 {
-                    best = (t, r.evaluations.len(), r.solution.method, r.solution.lambda);
-                }
-            }
-            best
-        };
-        let sizes: Vec<usize> = std::env::var("CROSSOVER_SIZES")
-            .map(|s| s.split(',').map(|v| v.parse().unwrap()).collect())
-            .unwrap_or_else(|_| vec![250, 500, 1000, 2000, 3000]);
-        println!("n | problem | sparse s (solves, method) | spectral s | λ sparse / spectral");
-        for &n in &sizes {
-            let circle = nonuniform_circle(n, 0.02, 11);
-            let arc = noisy_arc(n, 0.02, 12);
-            let open = polyline(&arc, false);
-            let sphere = noisy_sphere(n, 0.01, 13);
-            let cloud = cloud_laplacian(&sphere, CloudStencil::default(), WeightKind::Reciprocal).unwrap();
-            let cases = [
-                (
-                    "closed circle",
-                    polyline(&circle, true).laplacian,
-                    columns(&circle),
-                    TikhonovOptions::default(),
-                    0.02,
-                ),
-                (
-                    "open arc",
-                    open.laplacian,
-                    columns(&arc),
-                    TikhonovOptions { fixed: FixedPoints { indices: open.fixed, values: None }, ..Default::default() },
-                    0.02,
-                ),
-                (
-                    "sphere cloud",
-                    cloud.laplacian,
-                    columns(&sphere),
-                    TikhonovOptions { morton: true, ..Default::default() },
-                    0.01,
-                ),
-            ];
-            for (name, l, data, options, sigma) in cases {
-                let target = n as f64 * sigma * sigma;
-                let (ts, solves, method, ls) = time(&l, &data, &options, target, Route::Sparse);
-                let (tp, _, _, lp) = time(&l, &data, &options, target, Route::Spectral);
-                println!(
-                    "{n} | {name} | {:.3} ms ({solves}, {method:?}) | {:.3} ms | {:.3e}",
-                    ts * 1e3,
-                    tp * 1e3,
-                    ls / lp - 1.0
-                );
-            }
-        }
     }
 }

@@ -34,8 +34,8 @@
 use std::time::Instant;
 
 use crate::linalg::{
-    conjugate_gradient_block, preconditioned_conjugate_gradient_block, Cholesky, CholeskySymbolic, CsrMatrix,
-    IterativeParams, Jacobi, LinearOperator, MultigridHierarchy, MultigridParams, SmootherBounds, CANDIDATE_STRENGTH,
+    preconditioned_conjugate_gradient_block, Cholesky, CholeskySymbolic, CsrMatrix, IterativeParams, Jacobi,
+    LinearOperator, MultigridHierarchy, MultigridParams, SmootherBounds, CANDIDATE_STRENGTH,
 };
 
 use super::{limit, SmoothError, SmoothSolver};
@@ -670,7 +670,6 @@ impl TikhonovSolver {
             return Ok(self.solution(lambda, x, SolveMethod::Data, Vec::new(), start));
         }
         let cg = self.use_cg(lambda)?;
-        let a = self.system_matrix(lambda);
         let free_data = self.free_data();
         let (xf, method, iterations) = if cg {
             // CG solves for the deviation (module docs), warm-started from the last one.
@@ -683,6 +682,9 @@ impl TikhonovSolver {
             let operator =
                 NormalOperator { lap: &self.lap_ff, lap_t: &self.lap_ff_t, weights2: &free_weights2, lambda };
             let multigrid = self.use_multigrid(lambda);
+            // Jacobi needs only the diagonal; the assembled matrix (a copy of the Gram pattern,
+            // 48M entries at 1M points) is formed only for the multigrid set-up.
+            let a = multigrid.then(|| self.system_matrix(lambda));
             if multigrid && self.multigrid.is_none() {
                 let b = self.free_weights_matrix();
                 // Surfaces and curves: the coordinates are near-null vectors of LᵀL (module docs
@@ -705,10 +707,10 @@ impl TikhonovSolver {
             // that cannot be set up.
             let mut preconditioned = false;
             let mut solved = None;
-            if multigrid {
+            if let Some(a) = &a {
                 let hierarchy = self.multigrid.as_ref().expect("built above");
                 for bounds in [SmootherBounds::Estimated, SmootherBounds::Gershgorin] {
-                    let Some(mg) = hierarchy.at_with(lambda, &a, &operator, bounds) else { continue };
+                    let Some(mg) = hierarchy.at_with(lambda, a, &operator, bounds) else { continue };
                     let s = preconditioned_conjugate_gradient_block(&operator, &refs, warm.as_deref(), &params, &mg);
                     let indefinite = s.iter().any(|s| s.breakdown.is_some_and(|b| b.starts_with("r·Br")));
                     if !indefinite {
@@ -718,12 +720,23 @@ impl TikhonovSolver {
                     }
                 }
             }
-            let solved = solved.unwrap_or_else(|| match Jacobi::new(&a) {
-                Ok(jacobi) => {
+            let solved = match solved {
+                Some(solved) => solved,
+                None => {
+                    let diagonal: Vec<f64> = self
+                        .diagonal
+                        .iter()
+                        .zip(&free_weights2)
+                        .map(|(&at, w)| w + lambda * self.gram.values[at])
+                        .collect();
+                    let jacobi = Jacobi::from_diagonal(&diagonal).map_err(|_| SmoothError::NotConverged {
+                        lambda,
+                        iterations: 0,
+                        residual: 1.0,
+                    })?;
                     preconditioned_conjugate_gradient_block(&operator, &refs, warm.as_deref(), &params, &jacobi)
                 }
-                Err(_) => conjugate_gradient_block(&a, &refs, warm.as_deref(), &params),
-            });
+            };
             if let Some(s) = solved.iter().find(|s| !s.converged) {
                 return Err(SmoothError::NotConverged {
                     lambda,
@@ -743,6 +756,7 @@ impl TikhonovSolver {
             // Cholesky solves for the positions: refined against the true matrix, backward stable,
             // so the positions are accurate also where smoothing shrinks them to nearly nothing.
             let rhs = self.position_right_hand_sides(lambda, &free_data);
+            let a = self.system_matrix(lambda);
             let symbolic = self.symbolic.as_ref().expect("use_cg analyses the pattern before choosing Cholesky");
             let factor: Cholesky = symbolic.factor(&a).map_err(SmoothError::Direct)?;
             let refs: Vec<&[f64]> = rhs.iter().map(Vec::as_slice).collect();
