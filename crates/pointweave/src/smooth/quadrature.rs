@@ -12,7 +12,11 @@
 //! a quadratic form of a function of `K`: the integral of `f_λ` against the spectral measure of
 //! `K` seen from `g`. `k` Lanczos steps from `g/‖g‖` give a tridiagonal `T_k` whose eigenvalues
 //! `θ_j` and squared first eigenvector components `w_j` are the `k`-point Gauss rule of that
-//! measure: `SSE_k(λ) = Σ ‖g‖² Σ_j w_j f_λ(θ_j)`. One run serves every λ. Every even derivative
+//! measure: `SSE_k(λ) = Σ ‖g‖² Σ_j w_j f_λ(θ_j) = Σ ‖g‖² e₁ᵀ f_λ(T_k) e₁`. One run serves
+//! every λ, and the model is evaluated in that last form, `‖g‖² ‖(I/λ + T_k)⁻¹ e₁‖²`: one
+//! tridiagonal solve, `O(k)` per λ, where the eigen-decomposition of `T_k` costs `O(k²)`
+//! (checked every 10 steps of a run that lasts to `k` = 1500, the decompositions alone took
+//! 17 s on a 2000-point closed curve, against 4 ms for the whole search without the model). Every even derivative
 //! of `f_λ` is positive and every odd one negative, so the Gauss rule is a lower bound and the
 //! Gauss–Radau rule with a node fixed at 0 (the bottom of the spectrum of the positive
 //! semidefinite `K`) an upper bound (Golub and Meurant, Thm. 6.4). Their λ for the target bracket
@@ -45,41 +49,20 @@ const LAMBDA_AGREEMENT: f64 = 0.01;
 /// The Gauss-quadrature model of `SSE(λ)` (module docs).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SseModel {
-    /// Per data column: `‖g‖²`, the nodes `θ_j` and the weights `w_j` (summing to 1).
+    /// Per data column: `‖g‖²` and the tridiagonal of the rule (diagonal, off-diagonal).
     columns: Vec<(f64, Vec<f64>, Vec<f64>)>,
     /// Lanczos steps done.
     pub steps: usize,
 }
 
 impl SseModel {
-    /// The model's SSE at `λ ≥ 0` (`f64::INFINITY` gives the model of the limit).
+    /// The model's SSE at `λ ≥ 0` (`f64::INFINITY` gives the model of the limit, infinite when
+    /// the rule has a node at 0).
     pub fn sse(&self, lambda: f64) -> f64 {
-        self.columns
-            .iter()
-            .map(|(g2, nodes, weights)| {
-                g2 * nodes
-                    .iter()
-                    .zip(weights)
-                    .map(|(&theta, &w)| {
-                        let f = if lambda.is_infinite() {
-                            if theta > 0.0 {
-                                1.0 / (theta * theta)
-                            } else {
-                                f64::INFINITY
-                            }
-                        } else {
-                            let q = lambda / (1.0 + lambda * theta.max(0.0));
-                            q * q
-                        };
-                        if w > 0.0 {
-                            w * f
-                        } else {
-                            0.0
-                        }
-                    })
-                    .sum::<f64>()
-            })
-            .sum()
+        if lambda <= 0.0 {
+            return 0.0;
+        }
+        self.columns.iter().map(|(g2, diagonal, off)| g2 * resolvent_norm2(diagonal, off, 1.0 / lambda)).sum()
     }
 
     /// The λ in `[lo, hi]` at which the model's SSE is `target` (bisection on ln λ; the model is
@@ -110,9 +93,11 @@ impl SseModel {
 /// Runs the Lanczos process of the module docs for `solver` until the lower and upper model's λ
 /// for `target` agree within `[lo, hi]`, and then on to `extend` times as many steps (a model
 /// that must also hold at larger λ: each step resolves the spectrum a little further down, and
-/// λ ten times larger needs about √10 ≈ 3 times the steps, as CG does); `None` when there is nothing to model (no free unknowns, or `g = 0`
-/// in every column: the data are already in the null space and every λ gives SSE 0).
-pub fn sse_model(solver: &TikhonovSolver, target: f64, extend: f64, lo: f64, hi: f64) -> Option<SseModel> {
+/// λ ten times larger needs about √10 ≈ 3 times the steps, as CG does); `None` when there is
+/// nothing to model (no free unknowns, or `g = 0` in every column: the data are already in the
+/// null space and every λ gives SSE 0), or when the solver would factor at the model's lower
+/// bound of λ* (then every solve of the search is direct, and cheaper than the run).
+pub fn sse_model(solver: &mut TikhonovSolver, target: f64, extend: f64, lo: f64, hi: f64) -> Option<SseModel> {
     let starts = solver.quadrature_start_vectors();
     let n = starts.first().map_or(0, Vec::len);
     if n == 0 {
@@ -153,8 +138,7 @@ pub fn sse_model(solver: &TikhonovSolver, target: f64, extend: f64, lo: f64, hi:
             .iter()
             .map(|r| {
                 let k = r.alphas.len();
-                let (nodes, weights) = gauss_rule(&r.alphas, &r.betas[..k.saturating_sub(1)]);
-                (r.g2, nodes, weights)
+                (r.g2, r.alphas.clone(), r.betas[..k.saturating_sub(1)].to_vec())
             })
             .collect(),
         steps,
@@ -166,12 +150,12 @@ pub fn sse_model(solver: &TikhonovSolver, target: f64, extend: f64, lo: f64, hi:
             .iter()
             .map(|r| {
                 let k = r.alphas.len();
-                let (nodes, weights) = if r.done || r.betas.len() < k {
-                    gauss_rule(&r.alphas, &r.betas[..k.saturating_sub(1)])
+                let (diagonal, off) = if r.done || r.betas.len() < k {
+                    (r.alphas.clone(), r.betas[..k.saturating_sub(1)].to_vec())
                 } else {
                     radau_rule(&r.alphas, &r.betas, 0.0)
                 };
-                (r.g2, nodes, weights)
+                (r.g2, diagonal, off)
             })
             .collect(),
         steps,
@@ -212,6 +196,13 @@ pub fn sse_model(solver: &TikhonovSolver, target: f64, extend: f64, lo: f64, hi:
             if agreed_at.is_none() {
                 let lambda_gauss = model.lambda_for(target, lo, hi);
                 let lambda_radau = upper.lambda_for(target, lo, hi);
+                // λ_radau ≤ λ* (the upper model's root): should the solver factor there, it
+                // factors at every λ of the search, and a direct solve with the reused symbolic
+                // factor costs a few products, far less than the run (a closed curve's runs
+                // never agree before the step limit).
+                if solver.solves_directly(lambda_radau) {
+                    return None;
+                }
                 if (lambda_gauss / lambda_radau).ln().abs() < LAMBDA_AGREEMENT {
                     agreed_at = Some(step);
                     if extend <= 1.0 {
@@ -224,9 +215,43 @@ pub fn sse_model(solver: &TikhonovSolver, target: f64, extend: f64, lo: f64, hi:
     Some(model_of(&runs, max_steps))
 }
 
-/// The Gauss–Radau rule with a node fixed at `a`: the Gauss rule of `T_k` extended by the next
-/// off-diagonal `β_k` (`betas` has `k` entries) and the diagonal `a + δ_k`, where
-/// `(T_k − aI) δ = β_k² e_k` (Golub 1973).
+/// `‖(εI + T)⁻¹ e₁‖²` for the symmetric tridiagonal `T` (`diagonal`, `off`: one entry fewer)
+/// and `ε ≥ 0`: the Gauss rule of `f_λ` at `λ = 1/ε` (module docs), by the Thomas algorithm,
+/// stable without pivoting for the positive definite `εI + T`. Infinite when a pivot is not
+/// positive (`T` singular at `ε = 0`, or round-off below the bottom of its spectrum).
+pub fn resolvent_norm2(diagonal: &[f64], off: &[f64], epsilon: f64) -> f64 {
+    let k = diagonal.len();
+    if k == 0 {
+        return 0.0;
+    }
+    // Forward elimination of (εI + T) y = e₁: c the eliminated super-diagonal, d the right side.
+    let mut c = vec![0.0; k];
+    let mut d = vec![0.0; k];
+    let mut pivot = epsilon + diagonal[0];
+    for i in 0..k {
+        if i > 0 {
+            pivot = epsilon + diagonal[i] - off[i - 1] * c[i - 1];
+        }
+        if !(pivot > 0.0 && pivot.is_finite()) {
+            return f64::INFINITY;
+        }
+        if i + 1 < k {
+            c[i] = off[i] / pivot;
+        }
+        d[i] = if i == 0 { 1.0 / pivot } else { -off[i - 1] * d[i - 1] / pivot };
+    }
+    let mut y = d[k - 1];
+    let mut total = y * y;
+    for i in (0..k - 1).rev() {
+        y = d[i] - c[i] * y;
+        total += y * y;
+    }
+    total
+}
+
+/// The Gauss–Radau rule with a node fixed at `a`, as its tridiagonal (diagonal, off-diagonal):
+/// `T_k` extended by the next off-diagonal `β_k` (`betas` has `k` entries) and the diagonal
+/// `a + δ_k`, where `(T_k − aI) δ = β_k² e_k` (Golub 1973).
 pub fn radau_rule(alphas: &[f64], betas: &[f64], a: f64) -> (Vec<f64>, Vec<f64>) {
     let k = alphas.len();
     assert_eq!(betas.len(), k, "the next off-diagonal");
@@ -247,77 +272,77 @@ pub fn radau_rule(alphas: &[f64], betas: &[f64], a: f64) -> (Vec<f64>, Vec<f64>)
     let delta_last = d[k - 1];
     let mut extended = alphas.to_vec();
     extended.push(a + delta_last);
-    gauss_rule(&extended, betas)
-}
-
-/// The Gauss rule of the tridiagonal `T` (diagonal `alphas`, off-diagonal `betas`): its
-/// eigenvalues and the squares of its eigenvectors' first components (Golub–Welsch), by the
-/// implicit QL iteration tracking only the first row of the eigenvector matrix (O(k²)).
-pub fn gauss_rule(alphas: &[f64], betas: &[f64]) -> (Vec<f64>, Vec<f64>) {
-    let n = alphas.len();
-    let mut d = alphas.to_vec();
-    let mut e: Vec<f64> = (0..n).map(|i| if i + 1 < n { betas[i] } else { 0.0 }).collect();
-    let mut z = vec![0.0; n];
-    if n > 0 {
-        z[0] = 1.0;
-    }
-    for l in 0..n {
-        let mut iterations = 0;
-        loop {
-            let mut m = l;
-            while m + 1 < n {
-                let dd = d[m].abs() + d[m + 1].abs();
-                if e[m].abs() <= f64::EPSILON * dd {
-                    break;
-                }
-                m += 1;
-            }
-            if m == l || iterations >= 60 {
-                break;
-            }
-            iterations += 1;
-            let mut g = (d[l + 1] - d[l]) / (2.0 * e[l]);
-            let mut r = g.hypot(1.0);
-            g = d[m] - d[l] + e[l] / (g + r.copysign(g));
-            let (mut s, mut c, mut p) = (1.0f64, 1.0f64, 0.0f64);
-            let mut underflow = false;
-            for i in (l..m).rev() {
-                let f = s * e[i];
-                let b = c * e[i];
-                r = f.hypot(g);
-                e[i + 1] = r;
-                if r == 0.0 {
-                    d[i + 1] -= p;
-                    e[m] = 0.0;
-                    underflow = true;
-                    break;
-                }
-                s = f / r;
-                c = g / r;
-                g = d[i + 1] - p;
-                r = (d[i] - g) * s + 2.0 * c * b;
-                p = s * r;
-                d[i + 1] = g + p;
-                g = c * r - b;
-                let zf = z[i + 1];
-                z[i + 1] = s * z[i] + c * zf;
-                z[i] = c * z[i] - s * zf;
-            }
-            if underflow {
-                continue;
-            }
-            d[l] -= p;
-            e[l] = g;
-            e[m] = 0.0;
-        }
-    }
-    let weights = z.iter().map(|v| v * v).collect();
-    (d, weights)
+    (extended, betas.to_vec())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The Gauss rule of the tridiagonal `T` (diagonal `alphas`, off-diagonal `betas`): its
+    /// eigenvalues and the squares of its eigenvectors' first components (Golub–Welsch), by the
+    /// implicit QL iteration tracking only the first row of the eigenvector matrix (O(k²)).
+    pub fn gauss_rule(alphas: &[f64], betas: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let n = alphas.len();
+        let mut d = alphas.to_vec();
+        let mut e: Vec<f64> = (0..n).map(|i| if i + 1 < n { betas[i] } else { 0.0 }).collect();
+        let mut z = vec![0.0; n];
+        if n > 0 {
+            z[0] = 1.0;
+        }
+        for l in 0..n {
+            let mut iterations = 0;
+            loop {
+                let mut m = l;
+                while m + 1 < n {
+                    let dd = d[m].abs() + d[m + 1].abs();
+                    if e[m].abs() <= f64::EPSILON * dd {
+                        break;
+                    }
+                    m += 1;
+                }
+                if m == l || iterations >= 60 {
+                    break;
+                }
+                iterations += 1;
+                let mut g = (d[l + 1] - d[l]) / (2.0 * e[l]);
+                let mut r = g.hypot(1.0);
+                g = d[m] - d[l] + e[l] / (g + r.copysign(g));
+                let (mut s, mut c, mut p) = (1.0f64, 1.0f64, 0.0f64);
+                let mut underflow = false;
+                for i in (l..m).rev() {
+                    let f = s * e[i];
+                    let b = c * e[i];
+                    r = f.hypot(g);
+                    e[i + 1] = r;
+                    if r == 0.0 {
+                        d[i + 1] -= p;
+                        e[m] = 0.0;
+                        underflow = true;
+                        break;
+                    }
+                    s = f / r;
+                    c = g / r;
+                    g = d[i + 1] - p;
+                    r = (d[i] - g) * s + 2.0 * c * b;
+                    p = s * r;
+                    d[i + 1] = g + p;
+                    g = c * r - b;
+                    let zf = z[i + 1];
+                    z[i + 1] = s * z[i] + c * zf;
+                    z[i] = c * z[i] - s * zf;
+                }
+                if underflow {
+                    continue;
+                }
+                d[l] -= p;
+                e[l] = g;
+                e[m] = 0.0;
+            }
+        }
+        let weights = z.iter().map(|v| v * v).collect();
+        (d, weights)
+    }
 
     #[test]
     fn the_gauss_rule_of_a_tridiagonal_matrix_matches_its_dense_eigen_decomposition() {
@@ -346,11 +371,17 @@ mod tests {
         let exact: f64 = exact_nodes.iter().zip(&exact_weights).map(|(&m, &w)| w * f(m)).sum();
         for k in [3, 6, 10] {
             let (gn, gw) = gauss_rule(&vec![2.0; k], &vec![-1.0; k - 1]);
-            let (rn, rw) = radau_rule(&vec![2.0; k], &vec![-1.0; k], 0.0);
+            let (rd, ro) = radau_rule(&vec![2.0; k], &vec![-1.0; k], 0.0);
+            let (rn, rw) = gauss_rule(&rd, &ro);
             assert!(rn.iter().any(|&x| x.abs() < 1e-10), "a node at 0: {rn:?}");
             let gauss: f64 = gn.iter().zip(&gw).map(|(&m, &w)| w * f(m)).sum();
             let radau: f64 = rn.iter().zip(&rw).map(|(&m, &w)| w * f(m)).sum();
             assert!(gauss <= exact && exact <= radau, "k {k}: {gauss} ≤ {exact} ≤ {radau}");
+            // The tridiagonal solves give the same rules.
+            let by_solve = resolvent_norm2(&vec![2.0; k], &vec![-1.0; k - 1], 1.0 / lambda);
+            assert!((by_solve / gauss - 1.0).abs() < 1e-12, "k {k}: {by_solve} vs {gauss}");
+            let by_solve = resolvent_norm2(&rd, &ro, 1.0 / lambda);
+            assert!((by_solve / radau - 1.0).abs() < 1e-10, "k {k}: {by_solve} vs {radau}");
         }
     }
 }

@@ -651,6 +651,12 @@ impl TikhonovSolver {
         Ok(self.solver == SmoothSolver::Auto && self.factor_too_big)
     }
 
+    /// Whether `λ` would be solved by a factorization (not CG). A failed symbolic analysis
+    /// counts as not (the solve then reports it).
+    pub(super) fn solves_directly(&mut self, lambda: f64) -> bool {
+        self.use_cg(lambda).is_ok_and(|cg| !cg)
+    }
+
     /// Solves for one `λ ≥ 0` (`f64::INFINITY` gives the exact limit).
     ///
     /// # Errors
