@@ -437,6 +437,7 @@ fn smooth<'py>(
             "solves": r.solves,
             "solver": r.method,
             "stages": r.seconds,
+            "search": {"model": r.model, "solves": r.evaluations},
         });
         Ok((points_of(&x), report))
     };

@@ -929,3 +929,29 @@ fn a_stencil_without_neighbours_is_refused() {
     }
     assert!(cloud_laplacian(&points, CloudStencil::Knn { k: 1 }, WeightKind::Reciprocal).is_ok());
 }
+
+#[test]
+fn the_search_tolerance_of_cg_measures_the_sse_ten_times_finer_than_the_search_needs() {
+    use pointweave::smooth::lambda::search_cg_tolerance;
+    // Light to strong smoothing (the strong end by multigrid): the SSE and the roughness at the
+    // search's CG tolerance against tight solves, from a cold start (the search warm-starts).
+    let noisy = add_noise(&sphere(20_000, 1.0, 51), 0.01, 52);
+    let g = cloud_laplacian(&noisy.points, CloudStencil::default(), WeightKind::Reciprocal).unwrap();
+    let data = columns(&noisy.points);
+    for lambda in [30.0, 300.0, 3e3, 3e4, 3e5] {
+        let with = |solver: SmoothSolver| TikhonovOptions { solver, ..Default::default() };
+        let tight =
+            TikhonovSolver::new(&g.laplacian, &data, &with(SmoothSolver::Cholesky)).unwrap().solve(lambda).unwrap();
+        let iterative = if lambda < 1e4 { SmoothSolver::ConjugateGradient } else { SmoothSolver::Multigrid };
+        let mut loose_solver = TikhonovSolver::new(&g.laplacian, &data, &with(iterative)).unwrap();
+        loose_solver.set_cg_tolerance_rule(Some(search_cg_tolerance));
+        let loose = loose_solver.solve(lambda).unwrap();
+        let sse = (loose.sse / tight.sse - 1.0).abs();
+        let roughness = (loose.roughness / tight.roughness - 1.0).abs();
+        assert!(
+            sse <= 1e-4 && roughness <= 1e-3,
+            "λ {lambda} ({:?}): SSE off by {sse:e}, roughness by {roughness:e}",
+            loose.method
+        );
+    }
+}

@@ -555,6 +555,7 @@ pub fn run(args: SmoothArgs) -> anyhow::Result<()> {
         "factor_nonzeros": result.factor_nonzeros,
         "max_norm": result.max_norm,
         "stages": result.seconds,
+        "search": {"model": result.model, "solves": result.evaluations},
         "timings": timings.to_json(),
     });
     let mut summary = vec![format!(

@@ -42,11 +42,34 @@ use super::spectral::{SpectralTikhonov, SPECTRAL_MAX_FREE};
 use super::tikhonov::{TikhonovSolution, TikhonovSolver};
 use super::{SmoothError, SmoothSolver};
 
-/// Relative residual of the CG solves of a search (of the system for the deviation, so relative
-/// to how far smoothing moves the points): the SSE needs 1e-3, and the result's positions are
-/// then off by about 1e-8 of the smoothing's own displacement, far below what any output format
-/// stores. [`LambdaSearchParams::polish`] solves the chosen λ again at the solver's own tolerance.
-pub const SEARCH_CG_TOLERANCE: f64 = 1e-8;
+/// Relative residual of the CG solves of a search up to a condition bound of
+/// [`SEARCH_KAPPA`] ([`search_cg_tolerance`]).
+pub const SEARCH_CG_TOLERANCE: f64 = 1e-4;
+
+/// Condition bound above which the search's CG tolerance falls like `1/κ`.
+pub const SEARCH_KAPPA: f64 = 1e3;
+
+/// The relative residual of the CG solves of a search at condition bound `κ` (of the system for
+/// the deviation, so relative to how far smoothing moves the points):
+/// `1e-4 · min(1, 10³/κ)`. The search needs each SSE to a tenth of its 1e-3 tolerance; the
+/// SSE's error at a fixed residual grows faster than κ. Measured on a noisy 20k sphere (10-NN,
+/// σ 1% of the radius, Jacobi CG from zero; SSE error against Cholesky):
+///
+/// ```text
+/// λ      κ bound   residual 1e-4   1e-5      1e-6      1e-8 (the former fixed tolerance)
+/// 30     1.7e2     3.2e-6          7.5e-8    1.6e-8
+/// 300    1.7e3     6.4e-5          9.5e-7    2.4e-9
+/// 3000   1.7e4     1.1e-3          1.9e-5    4.1e-7
+/// ```
+///
+/// so a fixed 1e-4 is enough for light smoothing only; the rule gives 5.9e-5 and 5.9e-6 at the
+/// last two rows (test `the_search_tolerance_of_cg_...`). On the 200k sphere of the benchmark
+/// (σ auto, λ* = 276) the search took 144 CG iterations instead of 463 at 1e-8, with the same
+/// λ to 1e-4 and the normal SSE to 1e-5. [`LambdaSearchParams::polish`] solves the chosen λ
+/// again at the solver's own tolerance.
+pub fn search_cg_tolerance(kappa: f64) -> f64 {
+    SEARCH_CG_TOLERANCE * (SEARCH_KAPPA / kappa).min(1.0)
+}
 
 /// Unknowns from which the search starts from the quadrature model: below, a solve costs so
 /// little that the model's Lanczos run does not pay.
@@ -87,7 +110,7 @@ pub struct LambdaSearchParams {
     /// least [`MODEL_MIN_UNKNOWNS`] unknowns. Default on.
     pub model: bool,
     /// Solve the chosen λ again at the solver's own CG tolerance (default 1e-10) when the search
-    /// used CG at [`SEARCH_CG_TOLERANCE`]. Default off: it costs about one more solve and moves
+    /// used CG at [`search_cg_tolerance`]. Default off: it costs about one more solve and moves
     /// the result by about 1e-8 of its displacement.
     pub polish: bool,
     /// Which search runs (default [`SearchRoute::Auto`]).
@@ -133,13 +156,61 @@ pub struct LambdaSearch {
     pub target: f64,
     /// `S∞`, the deviation of the exact limit (`None` when the limit could not be computed).
     pub limit_sse: Option<f64>,
-    /// Every `(λ, deviation)` solved, in order (on the spectral route: the limit and the final
-    /// solve; its closed-form trials are not solves).
-    pub evaluations: Vec<(f64, f64)>,
+    /// Every solve, in order (on the spectral route: the limit and the final solve; its
+    /// closed-form trials are not solves).
+    pub evaluations: Vec<Evaluation>,
+    /// The quadrature model of `SSE(λ)`, when one was built.
+    pub model: Option<ModelSummary>,
     /// Whether the SSE meets the target within the tolerance. `false` only when the target lies
     /// outside what `[LAMBDA_MIN, LAMBDA_MAX]` reach (then the nearest end is returned) or the
     /// evaluation limit was hit.
     pub met: bool,
+}
+
+/// One solve of a λ search.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Evaluation {
+    /// λ (`f64::INFINITY`: the limit, serialized as `"inf"`).
+    #[serde(serialize_with = "lambda_or_inf")]
+    pub lambda: f64,
+    /// The deviation reached (the full or the normal SSE, as the search measures it).
+    pub deviation: f64,
+    /// How it was solved.
+    pub method: super::SolveMethod,
+    /// CG iterations (the most of any column; 0 for direct solves).
+    pub iterations: usize,
+    /// Seconds.
+    pub seconds: f64,
+}
+
+/// λ as a number, or the string `"inf"` for the limit (JSON has no infinity).
+fn lambda_or_inf<S: serde::Serializer>(lambda: &f64, serializer: S) -> Result<S::Ok, S::Error> {
+    if lambda.is_finite() {
+        serializer.serialize_f64(*lambda)
+    } else {
+        serializer.serialize_str("inf")
+    }
+}
+
+impl Evaluation {
+    fn of(s: &TikhonovSolution, deviation: f64) -> Self {
+        Evaluation {
+            lambda: s.lambda,
+            deviation,
+            method: s.method,
+            iterations: s.iterations.iter().copied().max().unwrap_or(0),
+            seconds: s.seconds,
+        }
+    }
+}
+
+/// The quadrature model of a λ search (`super::quadrature`).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct ModelSummary {
+    /// Lanczos steps.
+    pub steps: usize,
+    /// Seconds to build it.
+    pub seconds: f64,
 }
 
 /// The solution whose SSE is `target` (module docs).
@@ -157,16 +228,16 @@ pub fn lambda_for_sse(
         SearchRoute::Auto => SearchRoute::Sparse,
         route => route,
     };
-    let tolerance = solver.cg_tolerance();
-    solver.set_cg_tolerance(SEARCH_CG_TOLERANCE.max(tolerance));
+    let rule = solver.cg_tolerance_rule();
+    solver.set_cg_tolerance_rule(Some(search_cg_tolerance));
     let search = search(solver, target, params, route);
-    solver.set_cg_tolerance(tolerance);
+    solver.set_cg_tolerance_rule(rule);
     let mut search = search?;
     let iterative = matches!(
         search.solution.method,
         super::SolveMethod::ConjugateGradient | super::SolveMethod::MultigridConjugateGradient
     );
-    if params.polish && iterative && tolerance < SEARCH_CG_TOLERANCE {
+    if params.polish && iterative && rule.is_none() {
         // The chosen λ again at the solver's tolerance (warm-started).
         let again = solver.solve(search.solution.lambda)?;
         let dev = match params.deviation {
@@ -190,9 +261,10 @@ fn search(
         return Err(SmoothError::BadTarget { what: "SSE target", value: target });
     }
     let mut evaluations = Vec::new();
+    let mut summary: Option<ModelSummary> = None;
     if target == 0.0 {
         let solution = solver.solve(0.0)?;
-        return Ok(LambdaSearch { solution, target, limit_sse: None, evaluations, met: true });
+        return Ok(LambdaSearch { solution, target, limit_sse: None, evaluations, model: summary, met: true });
     }
     let tol = params.tolerance.max(1e-12);
     let dev = |s: &TikhonovSolution| match params.deviation {
@@ -207,10 +279,10 @@ fn search(
     };
     let limit_sse = limit.as_ref().map(dev);
     if let Some(limit) = limit {
-        evaluations.push((f64::INFINITY, dev(&limit)));
+        evaluations.push(Evaluation::of(&limit, dev(&limit)));
         if dev(&limit) <= target || meets(dev(&limit)) {
             let met = meets(dev(&limit)) || dev(&limit) <= target;
-            return Ok(LambdaSearch { solution: limit, target, limit_sse, evaluations, met });
+            return Ok(LambdaSearch { solution: limit, target, limit_sse, evaluations, model: summary, met });
         }
     }
     if route == SearchRoute::Spectral {
@@ -220,17 +292,17 @@ fn search(
             let root = spectral.lambda_for_sse(target);
             let lambda = if root.lambda.is_finite() { root.lambda.clamp(LAMBDA_MIN, LAMBDA_MAX) } else { LAMBDA_MAX };
             let solution = spectral.solve(lambda)?;
-            evaluations.push((lambda, dev(&solution)));
+            evaluations.push(Evaluation::of(&solution, dev(&solution)));
             let met = meets(dev(&solution));
-            return Ok(LambdaSearch { solution, target, limit_sse, evaluations, met });
+            return Ok(LambdaSearch { solution, target, limit_sse, evaluations, model: summary, met });
         }
     }
     let ln_target = target.ln();
     // f(λ) = ln SSE − ln S*; an SSE of exactly 0 counts as far below.
     let f_of = |sse: f64| if sse > 0.0 { sse.ln() - ln_target } else { -1e3 };
-    let evaluate = |solver: &mut TikhonovSolver, lambda: f64, evaluations: &mut Vec<(f64, f64)>| {
+    let evaluate = |solver: &mut TikhonovSolver, lambda: f64, evaluations: &mut Vec<Evaluation>| {
         let s = solver.solve(lambda)?;
-        evaluations.push((lambda, dev(&s)));
+        evaluations.push(Evaluation::of(&s, dev(&s)));
         Ok::<_, SmoothError>(s)
     };
     let closer = |s: &TikhonovSolution, best: &Option<TikhonovSolution>| {
@@ -251,7 +323,10 @@ fn search(
             Deviation::Full => 1.0,
             Deviation::Normal => 3.0,
         };
-        super::quadrature::sse_model(solver, target, extend, LAMBDA_MIN, LAMBDA_MAX)
+        let start = std::time::Instant::now();
+        let model = super::quadrature::sse_model(solver, target, extend, LAMBDA_MIN, LAMBDA_MAX);
+        summary = model.as_ref().map(|m| ModelSummary { steps: m.steps, seconds: start.elapsed().as_secs_f64() });
+        model
     } else {
         None
     };
@@ -305,7 +380,7 @@ fn search(
             }
             let s = evaluate(solver, x.exp(), &mut evaluations)?;
             if meets(dev(&s)) {
-                return Ok(LambdaSearch { solution: s, target, limit_sse, evaluations, met: true });
+                return Ok(LambdaSearch { solution: s, target, limit_sse, evaluations, model: summary, met: true });
             }
             let fx = f_of(dev(&s));
             if fx < 0.0 {
@@ -339,7 +414,14 @@ fn search(
                     let start = if params.start > 0.0 && params.start.is_finite() { params.start } else { 1.0 };
                     let first = evaluate(solver, start, &mut evaluations)?;
                     if meets(dev(&first)) {
-                        return Ok(LambdaSearch { solution: first, target, limit_sse, evaluations, met: true });
+                        return Ok(LambdaSearch {
+                            solution: first,
+                            target,
+                            limit_sse,
+                            evaluations,
+                            model: summary,
+                            met: true,
+                        });
                     }
                     let a = (start.ln(), f_of(dev(&first)));
                     if closer(&first, &best) {
@@ -370,12 +452,12 @@ fn search(
                 let lambda = x.exp();
                 if !(LAMBDA_MIN..=LAMBDA_MAX).contains(&lambda) || evaluations.len() >= budget {
                     let solution = best.expect("one evaluation at least");
-                    return Ok(LambdaSearch { solution, target, limit_sse, evaluations, met: false });
+                    return Ok(LambdaSearch { solution, target, limit_sse, evaluations, model: summary, met: false });
                 }
                 let s = evaluate(solver, lambda, &mut evaluations)?;
                 let fx = f_of(dev(&s));
                 if meets(dev(&s)) {
-                    return Ok(LambdaSearch { solution: s, target, limit_sse, evaluations, met: true });
+                    return Ok(LambdaSearch { solution: s, target, limit_sse, evaluations, model: summary, met: true });
                 }
                 if closer(&s, &best) {
                     best = Some(s);
@@ -400,7 +482,7 @@ fn search(
         let s = evaluate(solver, x.exp(), &mut evaluations)?;
         let fx = f_of(dev(&s));
         if meets(dev(&s)) {
-            return Ok(LambdaSearch { solution: s, target, limit_sse, evaluations, met: true });
+            return Ok(LambdaSearch { solution: s, target, limit_sse, evaluations, model: summary, met: true });
         }
         if (dev(&s) / target - 1.0).abs() < (dev(&best) / target - 1.0).abs() {
             best = s;
@@ -419,7 +501,7 @@ fn search(
             side = 1;
         }
     }
-    Ok(LambdaSearch { solution: best, target, limit_sse, evaluations, met: false })
+    Ok(LambdaSearch { solution: best, target, limit_sse, evaluations, model: summary, met: false })
 }
 
 /// Whether [`lambda_for_sse`] takes the spectral route (module docs).

@@ -92,7 +92,7 @@ pub fn smooth_max_norm(solver: &mut TikhonovSolver, params: &MaxNormParams) -> R
     let mut lambda = search.solution.lambda;
     if lambda == f64::INFINITY {
         // Reweighting needs a finite λ; start where the limit is numerically reached.
-        lambda = search.evaluations.iter().map(|e| e.0).filter(|l| l.is_finite()).fold(1e6, f64::max);
+        lambda = search.evaluations.iter().map(|e| e.lambda).filter(|l| l.is_finite()).fold(1e6, f64::max);
     }
     let mut solution = if search.solution.lambda.is_finite() {
         search.solution

@@ -66,7 +66,7 @@ pub use kinds::{
     cloud_laplacian, mesh_laplacian, polyline_laplacian, signal_laplacian, CloudStencil, Junctions, SmoothingGraph,
     CURVE_WEIGHTS, MESH_WEIGHTS,
 };
-pub use lambda::{lambda_for_sse, Deviation, LambdaSearch, LambdaSearchParams, SearchRoute};
+pub use lambda::{lambda_for_sse, Deviation, Evaluation, LambdaSearch, LambdaSearchParams, ModelSummary, SearchRoute};
 pub use max_norm::{smooth_max_norm, DeviationNorm, MaxNormParams, MaxNormResult};
 pub use minimal::{minimal_surface, MinimalSurface, MinimalSurfaceParams, MinimalSurfaceStop};
 pub use morph::ParameterizationMorph;
@@ -292,6 +292,10 @@ pub struct SmoothResult {
     pub factor_nonzeros: Option<usize>,
     /// The max-norm details, for [`Budget::MaxDeviation`].
     pub max_norm: Option<MaxNormSummary>,
+    /// The λ search's solves, in order, for an SSE or σ budget (empty otherwise).
+    pub evaluations: Vec<Evaluation>,
+    /// The search's quadrature model, when one was built.
+    pub model: Option<ModelSummary>,
     /// Seconds: preparation (Gram matrix), noise estimate, solves.
     pub seconds: SmoothSeconds,
 }
@@ -396,6 +400,8 @@ pub fn smooth(laplacian: &CsrMatrix, data: &[Vec<f64>], params: &SmoothParams) -
     }
     let solve_start = Instant::now();
     let initial = solver.weights2().to_vec();
+    let mut evaluations = Vec::new();
+    let mut model = None;
     let (solution, met, solves, max_norm) = match params.budget {
         Budget::Lambda(lambda) => (solver.solve(lambda)?, true, 1, None),
         Budget::MaxDeviation { epsilon, norm } => {
@@ -409,6 +415,8 @@ pub fn smooth(laplacian: &CsrMatrix, data: &[Vec<f64>], params: &SmoothParams) -
             let target = target.expect("set above");
             let search = lambda_for_sse(&mut solver, target, &search)?;
             let solves = search.evaluations.len().max(1);
+            evaluations = search.evaluations;
+            model = search.model;
             (search.solution, search.met, solves, None)
         }
     };
@@ -437,6 +445,8 @@ pub fn smooth(laplacian: &CsrMatrix, data: &[Vec<f64>], params: &SmoothParams) -
         gram_nonzeros: solver.gram_nonzeros(),
         factor_nonzeros: solver.factor_nonzeros(),
         max_norm,
+        evaluations,
+        model,
         seconds: SmoothSeconds { prepare, noise: noise_seconds, solve: solve_start.elapsed().as_secs_f64() },
         x: solution.x,
     })

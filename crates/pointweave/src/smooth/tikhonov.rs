@@ -170,6 +170,9 @@ pub struct TikhonovSolver {
     warm: Option<Vec<Vec<f64>>>,
     /// Relative residual CG solves to (default [`CG_TOLERANCE`]).
     cg_tolerance: f64,
+    /// A looser tolerance as a function of the condition bound (the λ search's), never below
+    /// `cg_tolerance`.
+    cg_tolerance_rule: Option<fn(f64) -> f64>,
     /// The stencil and codimension of the normal SSE, when measured.
     normal_measure: Option<(CsrMatrix, usize)>,
     /// The multigrid hierarchy of `Ω_F² + λM`, built on first use.
@@ -348,6 +351,7 @@ impl TikhonovSolver {
             warm: None,
             normal_measure: None,
             cg_tolerance: CG_TOLERANCE,
+            cg_tolerance_rule: None,
             multigrid: None,
             morton: options.morton,
         })
@@ -425,8 +429,8 @@ impl TikhonovSolver {
         Ok(())
     }
 
-    /// Sets the relative residual CG solves to (the λ search uses a looser one for its trial λ
-    /// and solves the chosen λ again at [`CG_TOLERANCE`]); direct solves are not affected.
+    /// Sets the relative residual CG solves to (default [`CG_TOLERANCE`]); direct solves are not
+    /// affected. The λ search loosens it per solve ([`set_cg_tolerance_rule`](Self::set_cg_tolerance_rule)).
     pub fn set_cg_tolerance(&mut self, tolerance: f64) {
         self.cg_tolerance = if tolerance > 0.0 && tolerance.is_finite() { tolerance } else { CG_TOLERANCE };
     }
@@ -434,6 +438,18 @@ impl TikhonovSolver {
     /// The relative residual CG solves to.
     pub fn cg_tolerance(&self) -> f64 {
         self.cg_tolerance
+    }
+
+    /// Sets a looser CG tolerance as a function of the condition bound `κ(λ)` of each solve
+    /// (`super::lambda::search_cg_tolerance` during a λ search), never below
+    /// [`cg_tolerance`](Self::cg_tolerance); `None` solves to `cg_tolerance` again.
+    pub fn set_cg_tolerance_rule(&mut self, rule: Option<fn(f64) -> f64>) {
+        self.cg_tolerance_rule = rule;
+    }
+
+    /// The rule set by [`set_cg_tolerance_rule`](Self::set_cg_tolerance_rule).
+    pub fn cg_tolerance_rule(&self) -> Option<fn(f64) -> f64> {
+        self.cg_tolerance_rule
     }
 
     /// The squared data weights `ω_i²`.
@@ -651,6 +667,12 @@ impl TikhonovSolver {
         Ok(self.solver == SmoothSolver::Auto && self.factor_too_big)
     }
 
+    /// The CG tolerance of a solve at `λ` (the rule's, if set, never below `cg_tolerance`).
+    fn cg_tolerance_at(&self, lambda: f64) -> f64 {
+        self.cg_tolerance_rule
+            .map_or(self.cg_tolerance, |rule| rule(self.condition_bound(lambda)).max(self.cg_tolerance))
+    }
+
     /// Whether `λ` would be solved by a factorization (not CG). A failed symbolic analysis
     /// counts as not (the solve then reports it).
     pub(super) fn solves_directly(&mut self, lambda: f64) -> bool {
@@ -680,8 +702,10 @@ impl TikhonovSolver {
         let (xf, method, iterations) = if cg {
             // CG solves for the deviation (module docs), warm-started from the last one.
             let rhs = self.deviation_right_hand_sides(lambda, &free_data);
-            let params =
-                IterativeParams { tolerance: self.cg_tolerance, max_iterations: Some(20 * self.free.len().max(50)) };
+            let params = IterativeParams {
+                tolerance: self.cg_tolerance_at(lambda),
+                max_iterations: Some(20 * self.free.len().max(50)),
+            };
             let refs: Vec<&[f64]> = rhs.iter().map(Vec::as_slice).collect();
             let warm: Option<Vec<&[f64]>> = self.warm.as_ref().map(|w| w.iter().map(Vec::as_slice).collect());
             let free_weights2: Vec<f64> = self.free.iter().map(|&i| self.weights2[i as usize]).collect();
