@@ -108,3 +108,57 @@ fn sphere_cloud_sparse(bencher: Bencher, n: usize) {
 fn sphere_cloud_spectral(bencher: Bencher, n: usize) {
     search(bencher, &cloud(n, 0.01, 13), SearchRoute::Spectral);
 }
+
+/// The 10-NN Laplacian of a 1M-point noisy sphere, points in Morton order (as the solver orders
+/// a surface's unknowns), for the per-iteration costs of CG.
+fn big() -> &'static (CsrMatrix, CsrMatrix, Vec<Vec<f64>>) {
+    static BIG: std::sync::OnceLock<(CsrMatrix, CsrMatrix, Vec<Vec<f64>>)> = std::sync::OnceLock::new();
+    BIG.get_or_init(|| {
+        let points = add_noise(&sphere(1_000_000, 1.0, 3), 0.002, 4).points;
+        let points: Vec<Point3> =
+            pointweave::spatial::morton::order(&points).into_iter().map(|k| points[k as usize]).collect();
+        let graph = cloud_laplacian(&points, CloudStencil::default(), WeightKind::Reciprocal).unwrap();
+        let t = graph.laplacian.transpose();
+        (graph.laplacian, t, columns(&points))
+    })
+}
+
+#[divan::bench(sample_count = 5, sample_size = 1)]
+fn lap_mul_vecs_1m(bencher: Bencher) {
+    let (l, _, x) = big();
+    let xs: Vec<&[f64]> = x.iter().map(Vec::as_slice).collect();
+    bencher.bench(|| l.mul_vecs(&xs));
+}
+
+#[divan::bench(sample_count = 5, sample_size = 1)]
+fn lap_mul_into_1m(bencher: Bencher) {
+    use rayon::prelude::*;
+    let (l, _, x) = big();
+    let mut out: Vec<Vec<f64>> = vec![vec![0.0; l.rows()]; 3];
+    bencher.bench_local(|| {
+        let [a, b, c] = &mut out[..] else { unreachable!() };
+        a.par_iter_mut().zip(b.par_iter_mut()).zip(c.par_iter_mut()).enumerate().with_min_len(4096).for_each(
+            |(i, ((a, b), c))| {
+                let (cols, vals) = l.row(i);
+                let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
+                for (&j, &v) in cols.iter().zip(vals) {
+                    let j = j as usize;
+                    s0 += v * x[0][j];
+                    s1 += v * x[1][j];
+                    s2 += v * x[2][j];
+                }
+                *a = s0;
+                *b = s1;
+                *c = s2;
+            },
+        );
+    });
+}
+
+#[divan::bench(sample_count = 5, sample_size = 1)]
+fn alloc_3x8mb(bencher: Bencher) {
+    bencher.bench(|| {
+        let v: Vec<Vec<f64>> = (0..3).map(|_| vec![1.0f64; 1_000_000]).collect();
+        v
+    });
+}

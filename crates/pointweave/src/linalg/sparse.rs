@@ -209,21 +209,61 @@ impl CsrMatrix {
     /// # Panics
     /// If a vector's length differs from `cols` (a caller bug).
     pub fn mul_vecs(&self, xs: &[&[f64]]) -> Vec<Vec<f64>> {
+        let mut ys: Vec<Vec<f64>> = xs.iter().map(|_| vec![0.0; self.rows()]).collect();
+        let mut outs: Vec<&mut [f64]> = ys.iter_mut().map(Vec::as_mut_slice).collect();
+        self.mul_vecs_map_into(xs, &mut outs, |_, _, sum| sum);
+        ys
+    }
+
+    /// `y_c[i] = map(i, c, (A x_c)[i])` for every vector of `xs`, written into `ys` (one slice of
+    /// `rows` per vector), in one pass over the matrix: what [`mul_vecs`](Self::mul_vecs) does,
+    /// without allocating and with an elementwise step fused in (for example
+    /// `w_i x_c[i] + λ (A x_c)[i]`). Rows in parallel in blocks; the same bits for any thread
+    /// count. Each row's entries are read once for up to four vectors at a time (one pass for
+    /// the three coordinates).
+    ///
+    /// # Panics
+    /// If a vector's length differs from `cols`, `ys` from `xs` in number, or an output's length
+    /// from `rows` (caller bugs).
+    pub fn mul_vecs_map_into(
+        &self,
+        xs: &[&[f64]],
+        ys: &mut [&mut [f64]],
+        map: impl Fn(usize, usize, f64) -> f64 + Sync,
+    ) {
+        const BLOCK: usize = 2048;
+        const FUSED: usize = 4;
         assert!(xs.iter().all(|x| x.len() == self.cols), "vector length");
-        let k = xs.len();
+        assert_eq!(xs.len(), ys.len(), "one output per vector");
+        assert!(ys.iter().all(|y| y.len() == self.rows()), "output length");
         let n = self.rows();
-        let mut flat = vec![0.0; n * k];
-        flat.par_chunks_mut(k.max(1)).with_min_len(1024).enumerate().for_each(|(i, out)| {
-            let (cols, vals) = self.row(i);
-            for (c, x) in xs.iter().enumerate() {
-                let mut sum = 0.0;
-                for (&j, &v) in cols.iter().zip(vals) {
-                    sum += v * x[j as usize];
+        // Block-major mutable views: blocks[b][c] is rows b·BLOCK.. of output c.
+        let mut blocks: Vec<Vec<&mut [f64]>> = (0..n.div_ceil(BLOCK)).map(|_| Vec::with_capacity(xs.len())).collect();
+        for y in ys.iter_mut() {
+            for (b, chunk) in y.chunks_mut(BLOCK).enumerate() {
+                blocks[b].push(chunk);
+            }
+        }
+        blocks.into_par_iter().enumerate().for_each(|(b, mut outs)| {
+            let start = b * BLOCK;
+            for group in (0..xs.len()).step_by(FUSED) {
+                let width = FUSED.min(xs.len() - group);
+                for r in 0..outs.first().map_or(0, |o| o.len()) {
+                    let i = start + r;
+                    let (cols, vals) = self.row(i);
+                    let mut acc = [0.0f64; FUSED];
+                    for (&j, &v) in cols.iter().zip(vals) {
+                        let j = j as usize;
+                        for (c, a) in acc.iter_mut().enumerate().take(width) {
+                            *a += v * xs[group + c][j];
+                        }
+                    }
+                    for (c, a) in acc.iter().enumerate().take(width) {
+                        outs[group + c][r] = map(i, group + c, *a);
+                    }
                 }
-                out[c] = sum;
             }
         });
-        (0..k).map(|c| (0..n).map(|i| flat[i * k + c]).collect()).collect()
     }
 
     /// The product `A B` (`rows × other.cols`), rows in parallel: row `i` is

@@ -17,38 +17,36 @@ pub(super) type Axes = [[f64; 3]; 3];
 /// neighbours (no direction defined). `data` has `s ∈ {1, 2, 3}` columns.
 pub(super) fn neighbour_axes(lap: &CsrMatrix, data: &[Vec<f64>]) -> Vec<Option<Axes>> {
     use rayon::prelude::*;
+    (0..lap.rows()).into_par_iter().with_min_len(1024).map(|i| axes_of(lap, data, i)).collect()
+}
+
+/// [`neighbour_axes`] of row `i` alone.
+pub(super) fn axes_of(lap: &CsrMatrix, data: &[Vec<f64>], i: usize) -> Option<Axes> {
     let s = data.len();
-    (0..lap.rows())
-        .into_par_iter()
-        .with_min_len(1024)
-        .map(|i| {
-            let neighbours: Vec<usize> = lap.row(i).0.iter().map(|&j| j as usize).filter(|&j| j != i).collect();
-            if neighbours.len() < 2 {
-                return None;
-            }
-            let cov = scatter(neighbours.iter().map(|&j| {
-                let mut q = [0.0; 3];
-                for (c, v) in q.iter_mut().enumerate().take(s) {
-                    *v = data[c][j];
-                }
-                q
-            }));
-            Some(match s {
-                1 => [[1.0, 0.0, 0.0], [0.0; 3], [0.0; 3]],
-                2 => {
-                    let (a, b, c) = (cov[0][0], cov[0][1], cov[1][1]);
-                    let theta = 0.5 * (2.0 * b).atan2(a - c);
-                    let (sin, cos) = theta.sin_cos();
-                    [[-sin, cos, 0.0], [cos, sin, 0.0], [0.0; 3]]
-                }
-                _ => {
-                    let e = symmetric_eigen3(cov);
-                    let v = |m: usize| [e.vectors[m].x, e.vectors[m].y, e.vectors[m].z];
-                    [v(0), v(1), v(2)]
-                }
-            })
-        })
-        .collect()
+    let neighbours = lap.row(i).0.iter().map(|&j| j as usize).filter(|&j| j != i);
+    // Two neighbours at least.
+    neighbours.clone().nth(1)?;
+    let cov = scatter(neighbours.map(|j| {
+        let mut q = [0.0; 3];
+        for (c, v) in q.iter_mut().enumerate().take(s) {
+            *v = data[c][j];
+        }
+        q
+    }));
+    Some(match s {
+        1 => [[1.0, 0.0, 0.0], [0.0; 3], [0.0; 3]],
+        2 => {
+            let (a, b, c) = (cov[0][0], cov[0][1], cov[1][1]);
+            let theta = 0.5 * (2.0 * b).atan2(a - c);
+            let (sin, cos) = theta.sin_cos();
+            [[-sin, cos, 0.0], [cos, sin, 0.0], [0.0; 3]]
+        }
+        _ => {
+            let e = symmetric_eigen3(cov);
+            let v = |m: usize| [e.vectors[m].x, e.vectors[m].y, e.vectors[m].z];
+            [v(0), v(1), v(2)]
+        }
+    })
 }
 
 /// The scatter matrix `Σ (q − q̄)(q − q̄)ᵀ` of points (about their mean): the covariance times the

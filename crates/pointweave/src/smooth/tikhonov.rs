@@ -492,25 +492,37 @@ impl TikhonovSolver {
 
     /// The normal part of the SSE of `x` (see [`TikhonovSolution::normal_sse`]), when measured.
     pub fn normal_sse(&self, x: &[Vec<f64>]) -> Option<f64> {
+        use rayon::prelude::*;
         let (stencil, codimension) = self.normal_measure.as_ref()?;
-        let axes = super::frames::neighbour_axes(stencil, x);
         let s = self.dims();
-        Some(
-            self.free
-                .iter()
-                .map(|&i| {
-                    let i = i as usize;
-                    let d: Vec<f64> = (0..s).map(|c| x[c][i] - self.data[c][i]).collect();
-                    let e = match &axes[i] {
-                        Some(a) => {
-                            a.iter().take(*codimension).map(|v| (0..s).map(|c| v[c] * d[c]).sum::<f64>().powi(2)).sum()
+        // One parallel pass, the axes of each point found where they are used; fixed-size
+        // blocks summed in order, so the bits do not depend on the thread count.
+        let blocks: Vec<f64> = self
+            .free
+            .par_chunks(4096)
+            .map(|block| {
+                block
+                    .iter()
+                    .map(|&i| {
+                        let i = i as usize;
+                        let mut d = [0.0; 3];
+                        for (c, v) in d.iter_mut().enumerate().take(s) {
+                            *v = x[c][i] - self.data[c][i];
                         }
-                        None => d.iter().map(|v| v * v).sum::<f64>(),
-                    };
-                    self.weights2[i] * e
-                })
-                .sum(),
-        )
+                        let e = match super::frames::axes_of(stencil, x, i) {
+                            Some(a) => a
+                                .iter()
+                                .take(*codimension)
+                                .map(|v| (0..s).map(|c| v[c] * d[c]).sum::<f64>().powi(2))
+                                .sum(),
+                            None => d.iter().map(|v| v * v).sum::<f64>(),
+                        };
+                        self.weights2[i] * e
+                    })
+                    .sum::<f64>()
+            })
+            .collect();
+        Some(blocks.iter().sum())
     }
 
     /// `Σ_{i free} ‖(L X)_i‖²` of `x` (`s` columns of `n`).
@@ -830,10 +842,10 @@ impl LinearOperator for NormalOperator<'_> {
     fn apply_block(&self, xs: &[&[f64]]) -> Vec<Vec<f64>> {
         let lx = self.lap.mul_vecs(xs);
         let lx: Vec<&[f64]> = lx.iter().map(Vec::as_slice).collect();
-        let mut y = self.lap_t.mul_vecs(&lx);
-        for (yc, x) in y.iter_mut().zip(xs) {
-            yc.iter_mut().zip(*x).zip(self.weights2).for_each(|((y, x), w)| *y = w * x + self.lambda * *y);
-        }
-        y
+        let mut ys: Vec<Vec<f64>> = xs.iter().map(|_| vec![0.0; self.weights2.len()]).collect();
+        let mut outs: Vec<&mut [f64]> = ys.iter_mut().map(Vec::as_mut_slice).collect();
+        // The diagonal term fused into the pass over Lᵀ.
+        self.lap_t.mul_vecs_map_into(&lx, &mut outs, |i, c, sum| self.weights2[i] * xs[c][i] + self.lambda * sum);
+        ys
     }
 }
