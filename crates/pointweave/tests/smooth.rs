@@ -648,7 +648,7 @@ fn the_quadrature_model_bounds_the_sse_from_below_and_saves_solves_in_the_search
     // Two thirds of the noise's full SSE.
     let target = 2.0 * n as f64 * 1e-4;
     let mut exact = solver(&g.laplacian, &data);
-    let model = sse_model(&mut exact, target, 1.0, LAMBDA_MIN, LAMBDA_MAX).expect("a model");
+    let model = sse_model(&mut exact, target, LAMBDA_MIN, LAMBDA_MAX).expect("a model");
     assert!(model.steps < n / 10, "{} Lanczos steps", model.steps);
     let predicted = model.lambda_for(target, LAMBDA_MIN, LAMBDA_MAX);
     let at_prediction = exact.solve(predicted).unwrap().sse;

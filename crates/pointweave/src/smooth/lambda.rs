@@ -317,14 +317,13 @@ fn search(
     let mut trail: Vec<(f64, f64)> = Vec::new();
     let model = if params.model && solver.free_count() >= MODEL_MIN_UNKNOWNS {
         // A normal target is met where the full SSE is larger (by the tangential part), at a λ
-        // several times the full target's (3.2× on a noisy 1M sphere): the model is extended to
-        // three times the steps its agreement at the target took.
-        let extend = match params.deviation {
-            Deviation::Full => 1.0,
-            Deviation::Normal => 3.0,
-        };
+        // several times the full target's (3.2× on a noisy 1M sphere, 12.7× on a 200k one); the
+        // trials' miss h corrects for it. Running the Lanczos process on past the agreement at
+        // the target, so that the model also holds at those λ, did not save a trial: three
+        // trials on the 1M sphere and four on the 200k one either way, with 3× the steps
+        // (model 25.5 s against 8.7 s at 1M).
         let start = std::time::Instant::now();
-        let model = super::quadrature::sse_model(solver, target, extend, LAMBDA_MIN, LAMBDA_MAX);
+        let model = super::quadrature::sse_model(solver, target, LAMBDA_MIN, LAMBDA_MAX);
         summary = model.as_ref().map(|m| ModelSummary { steps: m.steps, seconds: start.elapsed().as_secs_f64() });
         model
     } else {

@@ -91,13 +91,11 @@ impl SseModel {
 }
 
 /// Runs the Lanczos process of the module docs for `solver` until the lower and upper model's λ
-/// for `target` agree within `[lo, hi]`, and then on to `extend` times as many steps (a model
-/// that must also hold at larger λ: each step resolves the spectrum a little further down, and
-/// λ ten times larger needs about √10 ≈ 3 times the steps, as CG does); `None` when there is
+/// for `target` agree within `[lo, hi]`; `None` when there is
 /// nothing to model (no free unknowns, or `g = 0` in every column: the data are already in the
 /// null space and every λ gives SSE 0), or when the solver would factor at the model's lower
 /// bound of λ* (then every solve of the search is direct, and cheaper than the run).
-pub fn sse_model(solver: &mut TikhonovSolver, target: f64, extend: f64, lo: f64, hi: f64) -> Option<SseModel> {
+pub fn sse_model(solver: &mut TikhonovSolver, target: f64, lo: f64, hi: f64) -> Option<SseModel> {
     let starts = solver.quadrature_start_vectors();
     let n = starts.first().map_or(0, Vec::len);
     if n == 0 {
@@ -161,7 +159,6 @@ pub fn sse_model(solver: &mut TikhonovSolver, target: f64, extend: f64, lo: f64,
         steps,
     };
     let max_steps = MAX_STEPS.min(n);
-    let mut agreed_at: Option<usize> = None;
     for step in 1..=max_steps {
         let active: Vec<usize> = (0..runs.len()).filter(|&c| !runs[c].done).collect();
         if active.is_empty() {
@@ -190,25 +187,20 @@ pub fn sse_model(solver: &mut TikhonovSolver, target: f64, extend: f64, lo: f64,
         if step % CHECK_EVERY == 0 || runs.iter().all(|r| r.done) {
             let model = model_of(&runs, step);
             let upper = upper_of(&runs, step);
-            if runs.iter().all(|r| r.done) || agreed_at.is_some_and(|k| step as f64 >= extend * k as f64) {
+            if runs.iter().all(|r| r.done) {
                 return Some(model);
             }
-            if agreed_at.is_none() {
-                let lambda_gauss = model.lambda_for(target, lo, hi);
-                let lambda_radau = upper.lambda_for(target, lo, hi);
-                // λ_radau ≤ λ* (the upper model's root): should the solver factor there, it
-                // factors at every λ of the search, and a direct solve with the reused symbolic
-                // factor costs a few products, far less than the run (a closed curve's runs
-                // never agree before the step limit).
-                if solver.solves_directly(lambda_radau) {
-                    return None;
-                }
-                if (lambda_gauss / lambda_radau).ln().abs() < LAMBDA_AGREEMENT {
-                    agreed_at = Some(step);
-                    if extend <= 1.0 {
-                        return Some(model);
-                    }
-                }
+            let lambda_gauss = model.lambda_for(target, lo, hi);
+            let lambda_radau = upper.lambda_for(target, lo, hi);
+            // λ_radau ≤ λ* (the upper model's root): should the solver factor there, it factors
+            // at every λ of the search, and a direct solve with the reused symbolic factor costs
+            // a few products, far less than the run (a closed curve's runs never agree before
+            // the step limit).
+            if solver.solves_directly(lambda_radau) {
+                return None;
+            }
+            if (lambda_gauss / lambda_radau).ln().abs() < LAMBDA_AGREEMENT {
+                return Some(model);
             }
         }
     }
