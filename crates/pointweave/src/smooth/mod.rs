@@ -286,8 +286,9 @@ pub struct SmoothResult {
     pub solves: usize,
     /// The solver of the last solve.
     pub method: SolveMethod,
-    /// Stored entries of `LᵀL` and of its Cholesky factor (when analysed).
-    pub gram_nonzeros: usize,
+    /// Stored entries of `LᵀL`, when it was formed (for a factorization, multigrid or the
+    /// spectral route; CG alone applies it through `L` and never forms it).
+    pub gram_nonzeros: Option<usize>,
     /// Stored entries of the Cholesky factor, when one was analysed.
     pub factor_nonzeros: Option<usize>,
     /// The max-norm details, for [`Budget::MaxDeviation`].

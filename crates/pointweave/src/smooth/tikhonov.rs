@@ -153,10 +153,13 @@ pub struct TikhonovSolver {
     pub(super) offset: Vec<f64>,
     /// Whether each free row has a nonzero entry in a fixed point's column.
     pub(super) touches_fixed: Vec<bool>,
-    /// `M = L_FFᵀ L_FF`, diagonal stored in every row.
-    gram: CsrMatrix,
-    /// Position of the diagonal entry of each row of `gram`.
-    diagonal: Vec<usize>,
+    /// `M = L_FFᵀ L_FF`, diagonal stored in every row, with the position of each row's
+    /// diagonal entry: formed on first use (a factorization, multigrid, the spectral route).
+    /// CG applies `M` through `L_FF` and never needs it: at 1M points of a 10-NN stencil it has
+    /// 48M entries, 4.9 s to form and 0.6 GB.
+    gram: std::sync::OnceLock<(CsrMatrix, Vec<usize>)>,
+    /// `diag(M)`: the column sums of squares of `L_FF` (Jacobi's preconditioner).
+    gram_diagonal: Vec<f64>,
     /// `L_FFᵀ L_FC x_C` per data column.
     coupling: Vec<Vec<f64>>,
     solver: SmoothSolver,
@@ -318,13 +321,7 @@ impl TikhonovSolver {
             })
             .collect();
         let transpose = lap_ff.transpose();
-        let gram = lap_ff.gram(&transpose);
-        let diagonal = (0..m)
-            .map(|f| {
-                let (cols, _) = gram.row(f);
-                gram.offsets[f] + cols.binary_search(&(f as u32)).expect("the Gram matrix stores its diagonal")
-            })
-            .collect();
+        let gram_diagonal = (0..m).map(|f| transpose.row(f).1.iter().map(|v| v * v).sum()).collect();
         let coupling = fixed_part.iter().map(|b| transpose.mul_vec(b)).collect();
         let lap_ff_t = transpose;
         let abs_sum =
@@ -340,8 +337,8 @@ impl TikhonovSolver {
             fixed_part,
             offset,
             touches_fixed,
-            gram,
-            diagonal,
+            gram: std::sync::OnceLock::new(),
+            gram_diagonal,
             coupling,
             solver: options.solver,
             memory_budget: options.memory_budget,
@@ -387,14 +384,28 @@ impl TikhonovSolver {
         &self.data
     }
 
-    /// Stored entries of `M = L_FFᵀ L_FF`.
-    pub fn gram_nonzeros(&self) -> usize {
-        self.gram.nnz()
+    /// Stored entries of `M = L_FFᵀ L_FF`, once formed (CG-only runs never form it).
+    pub fn gram_nonzeros(&self) -> Option<usize> {
+        self.gram.get().map(|(g, _)| g.nnz())
     }
 
-    /// `M = L_FFᵀ L_FF` (for `super::spectral`).
+    /// `M = L_FFᵀ L_FF`, formed on first use.
     pub(super) fn gram(&self) -> &CsrMatrix {
-        &self.gram
+        &self.gram_with_diagonal().0
+    }
+
+    /// `M` and the position of each row's diagonal entry, formed on first use.
+    fn gram_with_diagonal(&self) -> &(CsrMatrix, Vec<usize>) {
+        self.gram.get_or_init(|| {
+            let gram = self.lap_ff.gram(&self.lap_ff_t);
+            let diagonal = (0..gram.rows())
+                .map(|f| {
+                    let (cols, _) = gram.row(f);
+                    gram.offsets[f] + cols.binary_search(&(f as u32)).expect("the Gram matrix stores its diagonal")
+                })
+                .collect();
+            (gram, diagonal)
+        })
     }
 
     /// The linear solver asked for.
@@ -575,9 +586,10 @@ impl TikhonovSolver {
 
     /// `Ω_F² + λ M`, on `M`'s pattern.
     pub fn system_matrix(&self, lambda: f64) -> CsrMatrix {
-        let mut a = self.gram.clone();
+        let (gram, diagonal) = self.gram_with_diagonal();
+        let mut a = gram.clone();
         a.values.iter_mut().for_each(|v| *v *= lambda);
-        for (f, &at) in self.diagonal.iter().enumerate() {
+        for (f, &at) in diagonal.iter().enumerate() {
             a.values[at] += self.weights2[self.free[f] as usize];
         }
         a
@@ -613,7 +625,9 @@ impl TikhonovSolver {
     /// smoothing moves anything.
     fn deviation_right_hand_sides(&self, lambda: f64, free_data: &[Vec<f64>]) -> Vec<Vec<f64>> {
         let refs: Vec<&[f64]> = free_data.iter().map(Vec::as_slice).collect();
-        let mp = self.gram.mul_vecs(&refs);
+        let lp = self.lap_ff.mul_vecs(&refs);
+        let lp: Vec<&[f64]> = lp.iter().map(Vec::as_slice).collect();
+        let mp = self.lap_ff_t.mul_vecs(&lp);
         mp.into_iter()
             .zip(&self.coupling)
             .map(|(mp, coupling)| mp.iter().zip(coupling).map(|(a, b)| -lambda * (a + b)).collect())
@@ -670,7 +684,7 @@ impl TikhonovSolver {
             _ => {}
         }
         if self.symbolic.is_none() {
-            let symbolic = CholeskySymbolic::analyse(&self.gram).map_err(SmoothError::Direct)?;
+            let symbolic = CholeskySymbolic::analyse(self.gram()).map_err(SmoothError::Direct)?;
             let bytes = symbolic.factor_nonzeros().saturating_mul(FACTOR_ENTRY_BYTES);
             let budget = self.memory_budget.unwrap_or_else(crate::linalg::solve::default_budget);
             self.factor_too_big = bytes > budget;
@@ -742,7 +756,7 @@ impl TikhonovSolver {
                     },
                     ..Default::default()
                 };
-                self.multigrid = Some(MultigridHierarchy::build_with_candidates(&b, &self.gram, &candidates, &params));
+                self.multigrid = Some(MultigridHierarchy::build_with_candidates(&b, self.gram(), &candidates, &params));
             }
             // The sharper smoother first; if its spectral estimate fell short (CG sees an
             // indefinite preconditioner), the always-safe Gershgorin bound; Jacobi when even
@@ -765,12 +779,8 @@ impl TikhonovSolver {
             let solved = match solved {
                 Some(solved) => solved,
                 None => {
-                    let diagonal: Vec<f64> = self
-                        .diagonal
-                        .iter()
-                        .zip(&free_weights2)
-                        .map(|(&at, w)| w + lambda * self.gram.values[at])
-                        .collect();
+                    let diagonal: Vec<f64> =
+                        self.gram_diagonal.iter().zip(&free_weights2).map(|(g, w)| w + lambda * g).collect();
                     let jacobi = Jacobi::from_diagonal(&diagonal).map_err(|_| SmoothError::NotConverged {
                         lambda,
                         iterations: 0,
