@@ -203,6 +203,8 @@ def test_smooth_fixed_points_data_weights_and_minimal_surface_match_the_cli(tmp_
     assert report["area_after"] < report["area_before"]
     with pytest.raises(pw.PointweaveError, match="minimal_surface applies to meshes"):
         pw.smooth(bumpy, minimal_surface=True)
+    with pytest.raises(pw.PointweaveError, match="minimal_surface takes no budget"):
+        pw.smooth(bumpy, faces=faces, sigma=0.01, minimal_surface=True)
 
 
 def test_parameterize_matches_the_cli(tmp_path, cli):

@@ -196,8 +196,6 @@ def smooth(
     w = None
     if data_weights is not None:
         w = np.ascontiguousarray(np.asarray(data_weights, dtype=np.float64).reshape(-1))
-    if minimal_surface and sigma != "auto" and sigma is not None:
-        raise PointweaveError("minimal_surface takes no budget: it is the λ = ∞ limit with the boundary fixed")
     return _native.smooth(
         _points(points),
         f,
