@@ -293,7 +293,7 @@ fn sphere_with_holes_gives_one_hole_loop_per_cap() {
         s.points.iter().copied().filter(|p| caps.iter().all(|c| p.normalize().dot(*c) < cos)).collect();
     let r = boundary_loops(&points, None, &BoundaryParams::default(), &NoProgress).unwrap();
     let summary: Vec<_> = r.loops.iter().map(|l| (l.kind, l.closed, l.indices.len(), l.crossings)).collect();
-    println!("sphere with 3 holes: {summary:?}");
+    println!("sphere with 3 holes: {summary:?} {:?}", r.rejected);
     assert_eq!(r.loops.len(), 3, "{summary:?}");
     let mut followed = Vec::new();
     for l in &r.loops {

@@ -126,6 +126,7 @@ pub fn run(args: BoundaryArgs) -> anyhow::Result<()> {
         "open_chains": result.loops.len() - closed,
         "graph": result.graph,
         "second_look": result.second_look,
+        "rejected": result.rejected,
         "stages": result.stage_seconds.iter().map(|(k, v)| (k.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
         "timings": timings.to_json(),
     });

@@ -12,7 +12,9 @@
 //! 3. **Loops** ([`loops`]): `G_k(B)`, its Gabriel subgraph, inner-edge removal, spur removal and
 //!    the optimization step, then the Hamiltonian circuit of each component's main block by the 1D
 //!    barycentric map, or a chain ordered by the same map and closed only when its ends meet.
-//! 4. **Classification** ([`classify`]): orientation (surface on the left), outer or hole, and
+//! 4. **One side** ([`sidedness`], ours): a loop or chain with the surface on both sides (two-sided
+//!    vertices, or along a fold of the surface) is rejected and counted.
+//! 5. **Classification** ([`classify`]): orientation (surface on the left), outer or hole, and
 //!    simplicity; each loop gets a [`BoundaryLoop::confidence`] built from its diagnostics.
 //!
 //! **Exact duplicates** (the same position more than once, common in merged scans) run as one
@@ -28,6 +30,7 @@
 pub mod classify;
 pub mod detect;
 pub mod loops;
+pub mod sidedness;
 
 use std::time::Instant;
 
@@ -177,6 +180,9 @@ pub struct BoundaryResult {
     pub second_look: detect::SecondLook,
     /// Counts of the graph stages.
     pub graph: loops::GraphCounts,
+    /// Loops and chains rejected because the surface lies on both of their sides
+    /// ([`sidedness`]).
+    pub rejected: sidedness::Rejected,
     /// Wall time per stage in seconds: normals, detection, loops, classification.
     pub stage_seconds: Vec<(&'static str, f64)>,
 }
@@ -310,6 +316,7 @@ fn boundary_loops_distinct(sample: &SurfaceSample, params: &BoundaryParams) -> R
             guaranteed_hole_radius: hole_radius_bound(median_reach, gamma),
             second_look,
             graph: loops::GraphCounts::default(),
+            rejected: sidedness::Rejected::default(),
             stage_seconds,
         });
     }
@@ -331,6 +338,8 @@ fn boundary_loops_distinct(sample: &SurfaceSample, params: &BoundaryParams) -> R
     let (raw, cuts, dropped) = loops::split_jumps(raw, &b, params.loops.close_factor, params.loops.min_points.max(3));
     graph.chain_cuts = cuts;
     graph.small_components += dropped;
+    // A boundary has the surface on one side (folds and loops across the surface go).
+    let (raw, rejected) = sidedness::one_sided(points, n, nb, &boundary_points, raw);
     lap("loops");
     let mut result_loops = finish_loops(points, n, nb, &is_boundary, &boundary_points, raw);
     sort_loops(&mut result_loops);
@@ -350,6 +359,7 @@ fn boundary_loops_distinct(sample: &SurfaceSample, params: &BoundaryParams) -> R
         guaranteed_hole_radius: hole_radius_bound(median_reach, gamma),
         second_look,
         graph,
+        rejected,
         stage_seconds,
     })
 }
