@@ -19,6 +19,14 @@ meshes of DATASETS.md, where the right answer is no loop and no chain. For each 
   loop vertices against the truth vertices, open chains, and per true loop the found loop that
   shares most vertices with it, with the share of the true loop it covers and the cyclic Kendall
   tau of the common vertices (1 = same cyclic order, either direction).
+* Above the bound: a true loop is *required* when its equivalent radius (perimeter / 2π) is at
+  least the run's `guaranteed_hole_radius`, the appendix-A bound `R / (2 cos(γ/2))` at the
+  median reach (boundary::detect's docs; the synthetic criteria of issue 5 ask for holes at
+  least that large), else *optional* (a missing triangle, or a hole a few vertices round, leaves
+  no trace in the vertex positions the bound can vouch for). The column "ok≥bound" asks: no open
+  chain, as many closed loops as required loops or more but not more than true loops, precision
+  >= 0.9 against every true vertex, and recall >= 0.9 of the required loops' vertices. The plain
+  "ok" (every true loop, as the issue words it) is reported beside it.
 """
 import argparse
 import json
@@ -182,6 +190,10 @@ def evaluate(model, path, mode, args):
         row["error"] = proc.stderr.strip()
         return row
     out = json.load(open(stem + ".json"))
+    report = json.loads(proc.stdout) if proc.stdout.strip() else {}
+    bound = report.get("guaranteed_hole_radius", 0.0)
+    required = [l for l in truth_loops if loop_radius(v, l) >= bound]
+    required_points = set(i for l in required for i in l)
     loops = out["loops"]
     closed = [l for l in loops if l["closed"]]
     found = set(out["boundary_points"])
@@ -210,7 +222,20 @@ def evaluate(model, path, mode, args):
     else:
         row["ok"] = (len(closed) == len(truth_loops) and row["open_chains"] == 0
                      and row["precision"] >= 0.9 and row["recall"] >= 0.9)
+    row["required_loops"] = len(required)
+    row["bound"] = bound
+    row["recall_required"] = (len(found & required_points) / len(required_points)
+                              if required_points else float("nan"))
+    row["ok_bound"] = (row["open_chains"] == 0 and len(required) <= len(closed) <= len(truth_loops)
+                       and (not found or row["precision"] >= 0.9)
+                       and (not required_points or row["recall_required"] >= 0.9))
     return row
+
+
+def loop_radius(v, loop):
+    """Equivalent radius of a closed polygon: its perimeter over 2π."""
+    p = v[loop]
+    return float(np.sum(np.linalg.norm(p - np.roll(p, -1, axis=0), axis=1))) / (2 * np.pi)
 
 
 def main():
@@ -229,9 +254,9 @@ def main():
     models = args.models.split(",") if args.models else default
     modes = ["estimated", "given"] if args.normals == "both" else [args.normals]
     rows = []
-    print("| model | V | normals | true loops | closed found | open | precision | recall | "
-          "min cover | min tau | s |")
-    print("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("| model | V | normals | true loops | ≥ bound | closed found | open | precision | recall | "
+          "recall ≥ bound | min cover | min tau | s | ok | ok≥bound |")
+    print("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|")
     for m in models:
         path = os.path.join(args.data, "bunny/bunny.off" if m == "bunny" else "cgal/data/meshes/%s.off" % m)
         for mode in modes:
@@ -243,16 +268,19 @@ def main():
                 continue
             covers = [p["cover"] for p in r["per_loop"]]
             taus = [p["tau"] for p in r["per_loop"] if p["tau"] == p["tau"]]
-            print("| %s | %d | %s | %d | %d | %d | %.3f | %.3f | %.3f | %s | %.2f |%s" % (
-                m, r["points"], mode, r["true_loops"], r["closed_loops"], r["open_chains"],
-                r["precision"], r["recall"], min(covers) if covers else float("nan"),
-                "%.3f" % min(taus) if taus else "-", r["wall_s"], "" if r["ok"] else " **FAIL**"))
+            print("| %s | %d | %s | %d | %d | %d | %d | %.3f | %.3f | %.3f | %.3f | %s | %.2f | %s | %s |" % (
+                m, r["points"], mode, r["true_loops"], r["required_loops"], r["closed_loops"],
+                r["open_chains"], r["precision"], r["recall"], r["recall_required"],
+                min(covers) if covers else float("nan"), "%.3f" % min(taus) if taus else "-", r["wall_s"],
+                "ok" if r["ok"] else "**FAIL**", "ok" if r["ok_bound"] else "**FAIL**"))
             sys.stdout.flush()
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rows, f, indent=1)
     ok = sum(r.get("ok", False) for r in rows)
+    ok_bound = sum(r.get("ok_bound", False) for r in rows)
     print("\n%d of %d runs meet loop count and P/R >= 0.9 (closed meshes: no loop, no chain)" % (ok, len(rows)))
+    print("%d of %d runs meet them for the loops above the appendix-A bound (ok≥bound)" % (ok_bound, len(rows)))
 
 
 if __name__ == "__main__":
