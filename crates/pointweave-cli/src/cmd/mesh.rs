@@ -295,6 +295,7 @@ fn report_snap(
         "duplicates_moved": r.duplicates_moved,
         "edge_flips": r.edge_flips,
         "fold_vertices_removed": r.fold_vertices_removed,
+        "fold_patches": r.fold_patches,
         "folds_initial": r.folds_initial,
         "folds": r.folds,
         "smooth_snap_iterations": r.smooth_snap_iterations,

@@ -46,6 +46,7 @@ mod collapse;
 mod grid;
 mod insert;
 mod mates;
+mod patch;
 mod trace;
 mod voxelize;
 mod well_composed;
@@ -268,6 +269,8 @@ pub struct SnapResult {
     pub duplicates_moved: usize,
     /// Vertices of folded triangles removed (collapsed into a neighbour) after the flips.
     pub fold_vertices_removed: usize,
+    /// Patches around the folds left after that, re-triangulated in their plane (`patch`).
+    pub fold_patches: usize,
     /// Edge flips made.
     pub edge_flips: usize,
     /// Points that no grid vertex snapped to, inserted afterwards into the triangle they
@@ -357,9 +360,10 @@ pub fn snap(
     let insert = params.insert_unused && base <= spacing * (1.0 + 1e-9);
     let cover = Cover { triangles: &triangles, count: cover_triangles, spacing, insert };
     let mut last_leak = None;
+    let mut voxels = None;
     for (attempt, &(h, closing)) in attempts.iter().enumerate() {
         let last = attempt + 1 == attempts.len();
-        match snap_at(points, &sample, &cover, (h, closing, last), params, progress, &mut stages) {
+        match snap_at(points, &sample, &cover, (h, closing, last), &mut voxels, params, progress, &mut stages) {
             Ok(None) => {}
             Err(leak @ SnapError::Holes { .. }) => last_leak = Some(leak),
             Ok(Some(mut r)) => {
@@ -383,13 +387,15 @@ struct Cover<'a> {
 }
 
 /// Steps 2–5 at voxel size `h`, with or without the closing. A leak is `Err(Holes)`, or `Ok(None)`
-/// when the quick test after tracing sees it on an attempt that is not the `last`.
+/// when the quick test after tracing sees it on an attempt that is not the `last`. `cache` carries
+/// the plain voxelization from an attempt without the closing to the next one.
 #[allow(clippy::too_many_arguments)]
 fn snap_at(
     points: &[Point3],
     sample: &SurfaceSample,
     cover: &Cover<'_>,
     (h, closing, last): (f64, bool, bool),
+    cache: &mut Option<(f64, Vec<u64>)>,
     params: &SnapParams,
     progress: &dyn Progress,
     stages: &mut Vec<(&'static str, f64)>,
@@ -415,7 +421,14 @@ fn snap_at(
         return Err(SnapError::TooFine { voxel_size: h, ratio: h / spacing, tests, cap: params.max_voxel_tests });
     }
     progress.start("voxelization", 0);
-    let mut sorted = voxelize::voxelize(&grid, triangles);
+    // The attempt with the closing follows at the same voxel size: it starts from these voxels.
+    let mut sorted = match cache.take() {
+        Some((size, keys)) if size == h => keys,
+        _ => voxelize::voxelize(&grid, triangles),
+    };
+    if !closing && !last {
+        *cache = Some((h, sorted.clone()));
+    }
     let cover_voxels = sorted.len();
     if closing {
         sorted = closing::close(&sorted);
@@ -558,6 +571,7 @@ fn snap_at(
         duplicates_collapsed: best.counts.duplicates_collapsed,
         duplicates_moved: best.counts.duplicates_moved,
         fold_vertices_removed: best.vertices_removed,
+        fold_patches: best.fold_patches,
         edge_flips: best.edge_flips,
         folds_initial,
         folds: folds_after_insert,
@@ -776,6 +790,8 @@ struct Snapped {
     edge_flips: usize,
     /// Vertices of folded triangles collapsed into a neighbour.
     vertices_removed: usize,
+    /// Patches around folds re-triangulated in their plane (`patch`).
+    fold_patches: usize,
     folds_initial: usize,
     folds: usize,
     /// Input points of the folded triangles.
@@ -891,6 +907,12 @@ impl Context<'_> {
         let edge_flips = if flips && folds_initial > 0 { flip_to_normals(&mut tmp, &normals) } else { 0 };
         let folded = |t: [u32; 3]| is_flipped(pts, &normals, t);
         let vertices_removed = remove_fold_vertices(&mut tmp.triangles, self.point_count, &folded);
+        // What is still folded is re-triangulated in place where it can be (patch module docs).
+        let fold_patches = if tmp.triangles.iter().any(|&t| folded(t)) {
+            patch::repair_folds(pts, &normals, &mut tmp.triangles)
+        } else {
+            0
+        };
         let fold_points: Vec<u32> =
             tmp.triangles.iter().filter(|&&t| folded(t)).flat_map(|t| t.iter().copied()).collect();
         let folds = fold_points.len() / 3;
@@ -906,6 +928,7 @@ impl Context<'_> {
         Ok(Snapped {
             normals,
             vertices_removed,
+            fold_patches,
             triangles: tmp.triangles,
             point_of_grid,
             counts,
