@@ -535,6 +535,10 @@ fn snap_at(
         best.vertices_removed += remove_fold_vertices(&mut mesh.triangles, points.len(), &folded);
         folds_after_insert = flipped_against(&mesh, &best.normals);
     }
+    if folds_after_insert > 0 {
+        best.fold_patches += patch::repair_folds(points, &best.normals, &mut mesh.triangles);
+        folds_after_insert = flipped_against(&mesh, &best.normals);
+    }
     stages.push(("insertion", clock_insert.elapsed().as_secs_f64()));
     let topology = topology_report(&mesh)?;
     lap("check", stages);
