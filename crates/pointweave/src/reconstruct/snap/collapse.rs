@@ -69,9 +69,19 @@ impl CollapseMesh {
         if u == v {
             return false;
         }
-        let shared: Vec<u32> =
-            self.faces_of[u as usize].iter().copied().filter(|&f| self.triangles[f as usize].contains(&v)).collect();
-        if shared.len() != 2 {
+        // The faces on the edge: exactly two on a manifold edge.
+        let mut shared = [0u32; 2];
+        let mut count = 0;
+        for &f in &self.faces_of[u as usize] {
+            if self.triangles[f as usize].contains(&v) {
+                if count == 2 {
+                    return false;
+                }
+                shared[count] = f;
+                count += 1;
+            }
+        }
+        if count != 2 {
             return false;
         }
         let opposite =

@@ -837,19 +837,21 @@ impl Context<'_> {
                 normal_sum[v as usize] += dir_vector(d);
             }
         }
-        let mut per_point: FxHashMap<u32, (Vector3, f64)> = FxHashMap::default();
+        let mut per_point: Vec<(Vector3, f64)> = vec![(Vector3::ZERO, 0.0); self.point_count];
         for (v, &p) in point_of.iter().enumerate() {
             if kept[gm.vertex_surface[v] as usize] {
-                let n = normal_sum[v].normalize_or_zero();
-                let e = per_point.entry(p).or_insert((Vector3::ZERO, 0.0));
-                e.0 += n;
+                let e = &mut per_point[p as usize];
+                e.0 += normal_sum[v].normalize_or_zero();
                 e.1 += 1.0;
             }
         }
-        let mut two_sided: Vec<u32> =
-            per_point.iter().filter(|(_, (s, c))| *c >= 2.0 && s.length() < 0.3 * c).map(|(&p, _)| p).collect();
-        two_sided.sort_unstable();
-        let used_before_collapse = per_point.len();
+        let two_sided: Vec<u32> = (0..self.point_count as u32)
+            .filter(|&p| {
+                let (s, c) = per_point[p as usize];
+                c >= 2.0 && s.length() < 0.3 * c
+            })
+            .collect();
+        let used_before_collapse = per_point.iter().filter(|e| e.1 > 0.0).count();
         drop(per_point);
         // A leak is decided here, before the costly part.
         if two_sided.len() as f64 > leak_share * used_before_collapse as f64 {
@@ -893,19 +895,30 @@ impl Context<'_> {
         );
         // Output triangles, and the outward normal of every used point from its grid triangles.
         let mut out = Vec::new();
-        let mut outward: FxHashMap<u32, Vector3> = FxHashMap::default();
+        let mut outward: Vec<(Vector3, bool)> = vec![(Vector3::ZERO, false); self.point_count];
         for (f, t) in mesh.live_triangles() {
             let tri = t.map(|v| point_of[v as usize]);
             for &p in &tri {
-                *outward.entry(p).or_insert(Vector3::ZERO) += dir_vector(tri_dir[f]);
+                let e = &mut outward[p as usize];
+                e.0 += dir_vector(tri_dir[f]);
+                e.1 = true;
             }
             out.push(tri);
         }
-        let mut normals = vec![Vector3::ZERO; self.point_count];
-        for (&p, &o) in &outward {
-            let n = self.sample.normals[p as usize];
-            normals[p as usize] = if n.dot(o) < 0.0 { -n } else { n };
-        }
+        let normals: Vec<Vector3> = outward
+            .par_iter()
+            .zip(&self.sample.normals)
+            .map(|(&(o, used), &n)| {
+                if !used {
+                    Vector3::ZERO
+                } else if n.dot(o) < 0.0 {
+                    -n
+                } else {
+                    n
+                }
+            })
+            .collect();
+        drop(outward);
         let mut tmp = TriMesh { vertices: pts.to_vec(), triangles: out };
         let folds_initial = flipped_against(&tmp, &normals);
         let edge_flips = if flips && folds_initial > 0 { flip_to_normals(&mut tmp, &normals) } else { 0 };
