@@ -29,6 +29,17 @@ impl Timings {
     }
 }
 
+/// A library result's stage list as a JSON object `{stage: seconds}`; a stage that ran more than
+/// once (snap's attempts) is the sum of its runs, in the order the stages first ran.
+pub fn stages_json(stages: &[(&'static str, f64)]) -> Value {
+    let mut m = Map::new();
+    for &(name, seconds) in stages {
+        let sum = m.get(name).and_then(Value::as_f64).unwrap_or(0.0) + seconds;
+        m.insert(name.to_string(), Value::from(sum));
+    }
+    Value::Object(m)
+}
+
 /// Prints the report: the JSON object on stdout with `--json`; otherwise `summary` lines on
 /// stdout unless `quiet`.
 pub fn emit(json: bool, quiet: bool, report: &Value, summary: &[String]) -> anyhow::Result<()> {

@@ -127,7 +127,7 @@ pub fn run(args: BoundaryArgs) -> anyhow::Result<()> {
         "graph": result.graph,
         "second_look": result.second_look,
         "rejected": result.rejected,
-        "stages": result.stage_seconds.iter().map(|(k, v)| (k.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
+        "stages": crate::report::stages_json(&result.stage_seconds),
         "timings": timings.to_json(),
     });
     let summary = vec![format!(

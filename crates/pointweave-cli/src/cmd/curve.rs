@@ -104,7 +104,7 @@ pub fn run(args: CurveArgs) -> anyhow::Result<()> {
         "longest_edge_ratio": curve.longest_edge_ratio,
         "suspect_jump": jump,
         "solver": curve.solve,
-        "stages": curve.stage_seconds.iter().map(|(k, v)| (k.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
+        "stages": crate::report::stages_json(&curve.stage_seconds),
         "timings": timings.to_json(),
     });
     let mut summary = vec![format!(

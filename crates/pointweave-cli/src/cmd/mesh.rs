@@ -208,7 +208,7 @@ pub fn run(args: MeshArgs) -> anyhow::Result<()> {
         "flipped_against_normals": tri.flipped_against_normals,
         "solver": tri.solve,
         "topology": t,
-        "stages": tri.stage_seconds.iter().map(|(k, v)| (k.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
+        "stages": crate::report::stages_json(&tri.stage_seconds),
     });
     let fields = match &outcome {
         Outcome::Meshless(r) => json!({ "method": "meshless", "holes_ignored": r.holes_ignored }),
@@ -302,7 +302,7 @@ fn report_snap(
         "leak_retries": r.leak_retries,
         "gaps_closed": r.gaps_closed,
         "topology": t,
-        "stages": r.stage_seconds.iter().map(|(k, v)| (k.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
+        "stages": crate::report::stages_json(&r.stage_seconds),
         "peak_memory_bytes": peak_memory_bytes(),
         "timings": timings.to_json(),
     });

@@ -363,7 +363,9 @@ pub fn snap(
     let mut voxels = None;
     for (attempt, &(h, closing)) in attempts.iter().enumerate() {
         let last = attempt + 1 == attempts.len();
-        match snap_at(points, &sample, &cover, (h, closing, last), &mut voxels, params, progress, &mut stages) {
+        let close_next = attempts.get(attempt + 1).is_some_and(|&(next, c)| c && next == h);
+        let at = (h, closing, last, close_next);
+        match snap_at(points, &sample, &cover, at, &mut voxels, params, progress, &mut stages) {
             Ok(None) => {}
             Err(leak @ SnapError::Holes { .. }) => last_leak = Some(leak),
             Ok(Some(mut r)) => {
@@ -377,6 +379,43 @@ pub fn snap(
     Err(last_leak.unwrap_or(SnapError::NoSurface { cover_triangles }))
 }
 
+/// The traced outer surfaces of the voxels `sorted` (the cover's, sorted), after the closing
+/// when `closing` and the well-composed repair, with what was counted on the way.
+struct VoxelSurface {
+    traced: Traced,
+    tracer_bytes: usize,
+    black_voxels: usize,
+    repair_voxels: usize,
+    closing_voxels: usize,
+    /// [`back_to_back_share`] of the traced faces.
+    back_to_back: f64,
+}
+
+/// Closing (when asked), well-composed repair and tracing of the voxels `sorted` at size `h`.
+fn voxel_surface(mut sorted: Vec<u64>, closing: bool, h: f64) -> Result<VoxelSurface, SnapError> {
+    let cover_voxels = sorted.len();
+    if closing {
+        sorted = closing::close(&sorted);
+    }
+    let closing_voxels = sorted.len() - cover_voxels;
+    let mut black: FxHashSet<u64> = FxHashSet::with_capacity_and_hasher(sorted.len(), Default::default());
+    black.extend(sorted.iter().copied());
+    let cap = sorted.len().max(1000);
+    let repair_voxels = match well_composed::make_well_composed(&mut black, &mut sorted, cap) {
+        Ok(n) => n,
+        Err(n) => {
+            return Err(SnapError::InvalidParameter(format!(
+                "the voxel grid needed more than {n} repair voxels to become well-composed: the voxel size {h:e} is \
+                 far too fine for this cloud; use a larger --voxel-size or --resolution"
+            )))
+        }
+    };
+    let traced = trace_components(&black, &sorted);
+    let back_to_back = back_to_back_share(&traced);
+    let tracer_bytes = black.capacity() * 9 + traced.visited.capacity() * 10 + sorted.capacity() * 8;
+    Ok(VoxelSurface { back_to_back, tracer_bytes, black_voxels: black.len(), repair_voxels, closing_voxels, traced })
+}
+
 /// The cover triangles and what was measured on the way to them.
 struct Cover<'a> {
     triangles: &'a [[Point3; 3]],
@@ -387,15 +426,16 @@ struct Cover<'a> {
 }
 
 /// Steps 2–5 at voxel size `h`, with or without the closing. A leak is `Err(Holes)`, or `Ok(None)`
-/// when the quick test after tracing sees it on an attempt that is not the `last`. `cache` carries
-/// the plain voxelization from an attempt without the closing to the next one.
+/// when the quick test after tracing sees it on an attempt that is not the `last`. When the next
+/// attempt is the same voxel size with the closing (`close_next`), its surface is traced
+/// alongside and handed to it in `cache`.
 #[allow(clippy::too_many_arguments)]
 fn snap_at(
     points: &[Point3],
     sample: &SurfaceSample,
     cover: &Cover<'_>,
-    (h, closing, last): (f64, bool, bool),
-    cache: &mut Option<(f64, Vec<u64>)>,
+    (h, closing, last, close_next): (f64, bool, bool, bool),
+    cache: &mut Option<(f64, Result<VoxelSurface, SnapError>)>,
     params: &SnapParams,
     progress: &dyn Progress,
     stages: &mut Vec<(&'static str, f64)>,
@@ -421,53 +461,43 @@ fn snap_at(
         return Err(SnapError::TooFine { voxel_size: h, ratio: h / spacing, tests, cap: params.max_voxel_tests });
     }
     progress.start("voxelization", 0);
-    // The attempt with the closing follows at the same voxel size: it starts from these voxels.
-    let mut sorted = match cache.take() {
-        Some((size, keys)) if size == h => keys,
-        _ => voxelize::voxelize(&grid, triangles),
+    let cached = match cache.take() {
+        Some((size, surface)) if size == h && closing => Some(surface),
+        _ => None,
     };
-    if !closing && !last {
-        *cache = Some((h, sorted.clone()));
-    }
-    let cover_voxels = sorted.len();
-    if closing {
-        sorted = closing::close(&sorted);
-    }
-    let closing_voxels = sorted.len() - cover_voxels;
-    let mut black: FxHashSet<u64> = FxHashSet::with_capacity_and_hasher(sorted.len(), Default::default());
-    black.extend(sorted.iter().copied());
-    let cap = sorted.len().max(1000);
-    let repair_voxels = match well_composed::make_well_composed(&mut black, &mut sorted, cap) {
-        Ok(n) => n,
-        Err(n) => {
-            return Err(SnapError::InvalidParameter(format!(
-                "the voxel grid needed more than {n} repair voxels to become well-composed: the voxel size {h:e} is \
-                 far too fine for this cloud; use a larger --voxel-size or --resolution"
-            )))
-        }
-    };
+    let sorted = if cached.is_some() { Vec::new() } else { voxelize::voxelize(&grid, triangles) };
     progress.finish();
     lap("voxelization", stages);
     if progress.is_cancelled() {
         return Err(SnapError::Cancelled);
     }
 
-    // Outer surfaces, one per black component not enclosed by an earlier one.
+    // Outer surfaces, one per black component not enclosed by an earlier one. When the attempt
+    // with the closing would follow at this voxel size, it is traced alongside (speculatively:
+    // the tracer is sequential, so on two threads it costs no wall time, and a leak then costs
+    // nothing more than the quick test).
     progress.start("surface tracing", 0);
-    let traced = trace_components(&black, &sorted);
+    let speculate = !closing && !last && close_next && rayon::current_num_threads() > 1;
+    let surface = match cached {
+        Some(surface) => surface?,
+        None if speculate => {
+            let copy = sorted.clone();
+            let (plain, closed) = rayon::join(|| voxel_surface(copy, false, h), || voxel_surface(sorted, true, h));
+            *cache = Some((h, closed));
+            plain?
+        }
+        None => voxel_surface(sorted, closing, h)?,
+    };
     progress.finish();
     // A quick leak test before the costly part, when another attempt follows: an outer surface
     // that also wraps the inner side of the shell has, behind most faces, a traced face looking
     // the other way within a few voxels. (The last attempt decides by the points reached from
     // both sides, which names them.)
-    if !last && back_to_back_share(&traced) > EARLY_LEAK_SHARE {
+    if !last && surface.back_to_back > EARLY_LEAK_SHARE {
         lap("tracing", stages);
         return Ok(None);
     }
-    let tracer_bytes = black.capacity() * 9 + traced.visited.capacity() * 10 + sorted.capacity() * 8;
-    let black_voxels = black.len();
-    drop(black);
-    drop(sorted);
+    let VoxelSurface { traced, tracer_bytes, black_voxels, repair_voxels, closing_voxels, .. } = surface;
     lap("tracing", stages);
     if progress.is_cancelled() {
         return Err(SnapError::Cancelled);
