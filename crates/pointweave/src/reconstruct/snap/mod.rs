@@ -16,10 +16,16 @@
 //!    nearest point collapsed under the link condition. The mesh stays a closed 2-manifold of the
 //!    traced surface's genus throughout, so the thesis's clean-up (degenerate, duplicate and
 //!    opposite triangles, non-manifold edges and vertices) has nothing left to repair.
-//! 5. **Optimization**: normal-guided edge flips ([`super::flips`]), then, while triangles are still
-//!    folded (normal against the outward normals of their corners), the smooth-snap iteration:
-//!    grid vertices within two rings of a fold are smoothed (umbrella step μ) and everything is
-//!    snapped again; the iterate with the fewest folds is kept.
+//! 5. **Optimization**: normal-guided edge flips ([`super::flips`]), removal of fold vertices,
+//!    then the folds left (normal against the outward normals of their corners) are repaired in
+//!    place where they can be (`patch`, ours: the disc of triangles around a fold re-triangulated
+//!    by constrained Delaunay in its plane, with the same directed boundary); only if some stay
+//!    does the smooth-snap iteration run: grid vertices within two rings of a fold are smoothed
+//!    (umbrella step μ) and everything is snapped again; the iterate with the fewest folds is
+//!    kept. On the 1M-point torus the 7 folds left after the removal are 7 patches, and the
+//!    smooth-snap round (a whole second snapping, 10 s) is not needed; on the development-set
+//!    clouds the patches lower the folds left on 10 models and the self-intersecting faces (of
+//!    `metrics.py`) on all 8 looked at (e.g. refined_elephant 8 → 0, homer 16 → 4).
 //!
 //! **Choices** (ALGORITHMS.md leaves them open):
 //! * Voxel size: `0.5 ×` the mean nearest-neighbour spacing by default ([`VoxelSize`]), the
@@ -36,8 +42,13 @@
 //!   (`--method auto` runs it first) is the check for those.
 //! * Default voxel 1.0 spacing and k = 32, not the thesis's 0.5 and 12: on randomly sampled
 //!   clouds smaller k misses Delaunay neighbours, the fans leave gaps and a 0.5 grid leaks
-//!   through them. When the grid leaks anyway, a relative voxel size is coarsened by 1.5 up to
-//!   [`SnapParams::coarsen_on_leak`] times before the cloud is declared to have holes.
+//!   through them. When the grid leaks anyway, the same grid is tried with the closing, then a
+//!   relative voxel size is coarsened by 1.5 up to [`SnapParams::coarsen_on_leak`] times before
+//!   the cloud is declared to have holes. The closing is not the first attempt because it fills
+//!   narrow slots and tunnels: starting with it changed the genus of anchor_dense (4 → 0), eight
+//!   (2 → 0), knot (1 → 5), knot1 (4 → 3) and dino (1 → 0). On more than one thread the closing's
+//!   surface is traced alongside the first attempt's (both tracers are sequential), so a leak
+//!   costs no extra wall time; the result is the same on any thread count.
 //! * Unused points stay in the output as unreferenced vertices: vertices are the input points in
 //!   input order, with their attributes.
 
