@@ -90,23 +90,30 @@ impl CollapseMesh {
         if a == b {
             return false;
         }
-        self.neighbours(u, &mut scratch.nu);
-        self.neighbours(v, &mut scratch.nv);
-        // Link condition: the common neighbours are exactly a and b.
-        let mut common = 0;
-        let (mut i, mut j) = (0, 0);
-        while i < scratch.nu.len() && j < scratch.nv.len() {
-            match scratch.nu[i].cmp(&scratch.nv[j]) {
-                std::cmp::Ordering::Less => i += 1,
-                std::cmp::Ordering::Greater => j += 1,
-                std::cmp::Ordering::Equal => {
-                    let w = scratch.nu[i];
-                    if w != a && w != b {
-                        return false;
+        // Link condition: the common neighbours of u and v are exactly a and b. Neighbours are
+        // marked with a generation stamp instead of being sorted (this runs millions of times).
+        let generation = scratch.next_generation(self.faces_of.len());
+        let mut nv_count = 0usize;
+        for &f in &self.faces_of[v as usize] {
+            for w in self.triangles[f as usize] {
+                if w != v && scratch.of_v[w as usize] != generation {
+                    scratch.of_v[w as usize] = generation;
+                    nv_count += 1;
+                }
+            }
+        }
+        let (mut nu_count, mut common) = (0usize, 0usize);
+        for &f in &self.faces_of[u as usize] {
+            for w in self.triangles[f as usize] {
+                if w != u && scratch.of_u[w as usize] != generation {
+                    scratch.of_u[w as usize] = generation;
+                    nu_count += 1;
+                    if scratch.of_v[w as usize] == generation {
+                        if w != a && w != b {
+                            return false;
+                        }
+                        common += 1;
                     }
-                    common += 1;
-                    i += 1;
-                    j += 1;
                 }
             }
         }
@@ -114,10 +121,7 @@ impl CollapseMesh {
             return false;
         }
         // Nobody may drop below three neighbours (that would be a pillow or a needle).
-        if self.faces_of[a as usize].len() < 4
-            || self.faces_of[b as usize].len() < 4
-            || scratch.nu.len() + scratch.nv.len() < 7
-        {
+        if self.faces_of[a as usize].len() < 4 || self.faces_of[b as usize].len() < 4 || nu_count + nv_count < 7 {
             return false;
         }
         for &f in &shared {
@@ -180,11 +184,30 @@ impl CollapseMesh {
     }
 }
 
-/// Reused buffers of [`CollapseMesh::try_collapse`].
+/// Reused buffers of [`CollapseMesh::try_collapse`]: generation stamps of the neighbours of the
+/// two ends of an edge.
 #[derive(Default)]
 pub(crate) struct Scratch {
-    nu: Vec<u32>,
-    nv: Vec<u32>,
+    of_u: Vec<u32>,
+    of_v: Vec<u32>,
+    generation: u32,
+}
+
+impl Scratch {
+    /// A fresh stamp for a mesh of `vertices` vertices (the stamps are reset when it wraps).
+    fn next_generation(&mut self, vertices: usize) -> u32 {
+        if self.of_u.len() < vertices {
+            self.of_u.resize(vertices, 0);
+            self.of_v.resize(vertices, 0);
+        }
+        self.generation = self.generation.wrapping_add(1);
+        if self.generation == 0 {
+            self.of_u.fill(0);
+            self.of_v.fill(0);
+            self.generation = 1;
+        }
+        self.generation
+    }
 }
 
 /// What the snapping collapses did.
@@ -227,9 +250,19 @@ pub(crate) fn collapse_to_points(
                 continue;
             }
             loop {
-                mesh.neighbours(u, &mut nb);
+                // The neighbours of u with u's point, ascending (what filtering the sorted
+                // neighbour list gives, without sorting all of them).
                 same.clear();
-                same.extend(nb.iter().copied().filter(|&w| point_of[w as usize] == point_of[u as usize]));
+                for &f in &mesh.faces_of[u as usize] {
+                    same.extend(
+                        mesh.triangles[f as usize]
+                            .iter()
+                            .copied()
+                            .filter(|&w| w != u && point_of[w as usize] == point_of[u as usize]),
+                    );
+                }
+                same.sort_unstable();
+                same.dedup();
                 let before = changed;
                 for &w in &same {
                     if mesh.is_alive(w) && mesh.try_collapse(w, u, &mut scratch) {
