@@ -130,35 +130,18 @@ fn lap_mul_vecs_1m(bencher: Bencher) {
     bencher.bench(|| l.mul_vecs(&xs));
 }
 
+/// One product-form CG operator step at 1M, `w x + λ Lᵀ (L x)` for three columns, into
+/// preallocated outputs: `mul_vecs` through `L`, then `mul_vecs_map_into` through `Lᵀ` with the
+/// diagonal term fused (what `NormalOperator::apply_block` does).
 #[divan::bench(sample_count = 5, sample_size = 1)]
-fn lap_mul_into_1m(bencher: Bencher) {
-    use rayon::prelude::*;
-    let (l, _, x) = big();
-    let mut out: Vec<Vec<f64>> = vec![vec![0.0; l.rows()]; 3];
+fn normal_operator_step_1m(bencher: Bencher) {
+    let (l, t, x) = big();
+    let xs: Vec<&[f64]> = x.iter().map(Vec::as_slice).collect();
+    let mut out: Vec<Vec<f64>> = vec![vec![0.0; t.rows()]; 3];
     bencher.bench_local(|| {
-        let [a, b, c] = &mut out[..] else { unreachable!() };
-        a.par_iter_mut().zip(b.par_iter_mut()).zip(c.par_iter_mut()).enumerate().with_min_len(4096).for_each(
-            |(i, ((a, b), c))| {
-                let (cols, vals) = l.row(i);
-                let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
-                for (&j, &v) in cols.iter().zip(vals) {
-                    let j = j as usize;
-                    s0 += v * x[0][j];
-                    s1 += v * x[1][j];
-                    s2 += v * x[2][j];
-                }
-                *a = s0;
-                *b = s1;
-                *c = s2;
-            },
-        );
-    });
-}
-
-#[divan::bench(sample_count = 5, sample_size = 1)]
-fn alloc_3x8mb(bencher: Bencher) {
-    bencher.bench(|| {
-        let v: Vec<Vec<f64>> = (0..3).map(|_| vec![1.0f64; 1_000_000]).collect();
-        v
+        let lx = l.mul_vecs(&xs);
+        let lx: Vec<&[f64]> = lx.iter().map(Vec::as_slice).collect();
+        let mut outs: Vec<&mut [f64]> = out.iter_mut().map(Vec::as_mut_slice).collect();
+        t.mul_vecs_map_into(&lx, &mut outs, |i, c, sum| xs[c][i] + 10.0 * sum);
     });
 }

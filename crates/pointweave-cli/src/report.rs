@@ -29,8 +29,9 @@ impl Timings {
     }
 }
 
-/// A library result's stage list as a JSON object `{stage: seconds}`; a stage that ran more than
-/// once (snap's attempts) is the sum of its runs, in the order the stages first ran.
+/// A library result's stage list as a JSON object `{stage: seconds}` (keys sorted, as in every
+/// JSON object of the CLI); a stage that ran more than once (snap's attempts) is the sum of its
+/// runs.
 pub fn stages_json(stages: &[(&'static str, f64)]) -> Value {
     let mut m = Map::new();
     for &(name, seconds) in stages {
@@ -51,4 +52,19 @@ pub fn emit(json: bool, quiet: bool, report: &Value, summary: &[String]) -> anyh
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn repeated_stages_are_summed() {
+        let json = stages_json(&[("voxelization", 1.5), ("tracing", 2.0), ("voxelization", 0.25), ("check", 1.0)]);
+        let m = json.as_object().unwrap();
+        assert_eq!(m.len(), 3);
+        assert_eq!(m["voxelization"].as_f64(), Some(1.75));
+        assert_eq!(m["tracing"].as_f64(), Some(2.0));
+        assert_eq!(stages_json(&[]), Value::Object(Map::new()));
+    }
 }

@@ -17,9 +17,9 @@
 //! tridiagonal solve, `O(k)` per λ, where the eigen-decomposition of `T_k` costs `O(k²)`
 //! (checked every 10 steps of a run that lasts to `k` = 1500, the decompositions alone took
 //! 17 s on a 2000-point closed curve, against 4 ms for the whole search without the model).
-//! Every even derivative of `f_λ` is positive and every odd one negative, so the Gauss rule is a lower bound and the
-//! Gauss–Radau rule with a node fixed at 0 (the bottom of the spectrum of the positive
-//! semidefinite `K`) an upper bound (Golub and Meurant, Thm. 6.4). Their λ for the target bracket
+//! Every even derivative of `f_λ` is positive and every odd one negative, so the Gauss rule is a
+//! lower bound and the Gauss–Radau rule with a node fixed at 0 (the bottom of the spectrum of the
+//! positive semidefinite `K`) an upper bound (Golub and Meurant, Thm. 6.4). Their λ for the target bracket
 //! the true λ*; the run stops when they agree to 1% (checked every 10 steps) or after
 //! [`MAX_STEPS`], and the model is the Gauss rule. (A plain "the λ has stopped moving" test is
 //! not enough: the low end of the spectrum, which decides large λ, appears late, and the

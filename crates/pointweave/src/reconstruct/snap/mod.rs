@@ -570,14 +570,11 @@ fn snap_at(
     let inserted = if cover.insert { insert::insert_unused(&mut mesh, sample, &mut best.normals, progress) } else { 0 };
     let mut folds_after_insert = flipped_against(&mesh, &best.normals);
     if folds_after_insert > 0 && inserted > 0 {
-        // Splits near creases can fold: remove a vertex of every such triangle again.
-        let nm = &best.normals;
-        let folded = |t: [u32; 3]| is_flipped(points, nm, t);
-        best.vertices_removed += remove_fold_vertices(&mut mesh.triangles, points.len(), &folded);
-        folds_after_insert = flipped_against(&mesh, &best.normals);
-    }
-    if folds_after_insert > 0 {
-        best.fold_patches += patch::repair_folds(points, &best.normals, &mut mesh.triangles);
+        // Splits near creases can fold: the same repair as after snapping. (Without insertion
+        // the mesh is the one that repair left already.)
+        let (removed, patches) = repair_folds(points, &best.normals, &mut mesh.triangles);
+        best.vertices_removed += removed;
+        best.fold_patches += patches;
         folds_after_insert = flipped_against(&mesh, &best.normals);
     }
     stages.push(("insertion", clock_insert.elapsed().as_secs_f64()));
@@ -744,6 +741,17 @@ fn trace_components(black: &FxHashSet<u64>, sorted: &[u64]) -> Traced {
         surfaces += 1;
     }
     Traced { faces, surface_of_face, surfaces: surfaces as usize, nested_skipped, visited }
+}
+
+/// The repair of the folds that flips left: fold vertices removed, then the patches around what
+/// is still folded re-triangulated in place (`patch`). Returns the vertices removed and the
+/// patches replaced.
+fn repair_folds(points: &[Point3], normals: &[Vector3], triangles: &mut Vec<[u32; 3]>) -> (usize, usize) {
+    let folded = |t: [u32; 3]| is_flipped(points, normals, t);
+    let removed = remove_fold_vertices(triangles, points.len(), &folded);
+    let patches =
+        if triangles.iter().any(|&t| folded(t)) { patch::repair_folds(points, normals, triangles) } else { 0 };
+    (removed, patches)
 }
 
 /// Removes the folds that flips left by collapsing a vertex of each folded triangle into the
@@ -963,14 +971,8 @@ impl Context<'_> {
         let mut tmp = TriMesh { vertices: pts.to_vec(), triangles: out };
         let folds_initial = flipped_against(&tmp, &normals);
         let edge_flips = if flips && folds_initial > 0 { flip_to_normals(&mut tmp, &normals) } else { 0 };
+        let (vertices_removed, fold_patches) = repair_folds(pts, &normals, &mut tmp.triangles);
         let folded = |t: [u32; 3]| is_flipped(pts, &normals, t);
-        let vertices_removed = remove_fold_vertices(&mut tmp.triangles, self.point_count, &folded);
-        // What is still folded is re-triangulated in place where it can be (patch module docs).
-        let fold_patches = if tmp.triangles.iter().any(|&t| folded(t)) {
-            patch::repair_folds(pts, &normals, &mut tmp.triangles)
-        } else {
-            0
-        };
         let fold_points: Vec<u32> =
             tmp.triangles.iter().filter(|&&t| folded(t)).flat_map(|t| t.iter().copied()).collect();
         let folds = fold_points.len() / 3;

@@ -64,7 +64,6 @@ pub(crate) fn repair_folds(points: &[Point3], normals: &[Vector3], triangles: &m
         let mut patch: Vec<u32> = in_patch.into_iter().collect();
         patch.sort_unstable();
         // Patches that share an edge are one.
-        let local: FxHashMap<u32, u32> = patch.iter().enumerate().map(|(i, &f)| (f, i as u32)).collect();
         let mut sets = UnionFind::new(patch.len());
         let mut edge_face: FxHashMap<(u32, u32), u32> = FxHashMap::default();
         for (i, &f) in patch.iter().enumerate() {
@@ -83,7 +82,6 @@ pub(crate) fn repair_folds(points: &[Point3], normals: &[Vector3], triangles: &m
         }
         let mut groups: Vec<Vec<u32>> = groups.into_values().collect();
         groups.sort_unstable();
-        drop(local);
         let mut changes: Vec<(Vec<u32>, Vec<[u32; 3]>)> = Vec::new();
         for group in groups {
             if let Some(new) = retriangulate(points, normals, triangles, &faces_of, &group) {
