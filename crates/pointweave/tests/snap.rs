@@ -199,3 +199,83 @@ fn degenerate_clouds_give_a_closed_mesh_or_a_named_error() {
         }
     }
 }
+
+/// The vertex positions of the OFF file at `path`.
+fn off_vertices(path: &std::path::Path) -> Vec<Point3> {
+    pointweave::io::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).cloud.positions
+}
+
+/// A regular sampling (mesh vertices) gets the narrow cover first: the 231 vertices of CGAL's
+/// double torus come out genus 2 (with the 32-neighbour fans the two tunnels closed: genus 0),
+/// while a random sample keeps the default fans.
+#[test]
+fn regular_samplings_get_the_narrow_cover_and_keep_their_tunnels() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata");
+    let points = off_vertices(&dir.join("double-torus-example.off"));
+    let r = snap(&points, None, &SnapParams::default(), &NoProgress).unwrap();
+    let t = &r.topology;
+    assert!(t.closed && t.edge_manifold && t.vertex_manifold && t.consistently_oriented, "{t:?}");
+    assert_eq!(t.genus, Some(2.0), "{t:?}");
+    assert_eq!((r.fan_neighbours, r.leak_retries), (16, 0));
+    assert!(r.sampling_regularity < 2.6, "{}", r.sampling_regularity);
+    assert!(r.points_used as f64 >= 0.95 * points.len() as f64, "{} used", r.points_used);
+    // Without the narrow first attempt the wide fans bridge the tunnels.
+    let wide = snap(&points, None, &SnapParams { narrow_first: false, ..SnapParams::default() }, &NoProgress).unwrap();
+    assert_eq!((wide.fan_neighbours, wide.topology.genus), (32, Some(0.0)));
+    // A random sample: d8/d1 about 3.2, the default fans, no attempt lost.
+    let torus = shapes::torus(6000, 1.0, 0.4, 5);
+    let r = snap(&torus.points, None, &SnapParams::default(), &NoProgress).unwrap();
+    assert_eq!((r.fan_neighbours, r.leak_retries), (32, 0));
+    assert!(r.sampling_regularity > 2.9, "{}", r.sampling_regularity);
+    check_closed("random torus", &torus.points, &r, 1.0);
+}
+
+/// The vertices of the closed development-set meshes that snapping handles: closed, edge- and
+/// vertex-manifold, the reference genus, at least 90% of the points used. Not yet handled (the
+/// issue 7 note has the figures): the sparse CAD vertex sets whose cover leaks (anchor, bull,
+/// handle, helmet, joint, pinion, pinion_small), elk and man (extra handles), hand and
+/// rotor_small (85–86% of the points used), 3torus (19 points).
+#[test]
+#[ignore = "needs POINTWEAVE_DATA"]
+fn closed_development_set_vertex_clouds_give_their_genus() {
+    let Some(dir) = std::env::var_os("POINTWEAVE_DATA") else {
+        eprintln!("note: POINTWEAVE_DATA is not set; skipping");
+        return;
+    };
+    let dir = std::path::Path::new(&dir);
+    for (name, genus) in [
+        ("cgal/data/meshes/refined_elephant.off", 3.0),
+        ("cgal/data/meshes/bunny00.off", 0.0),
+        ("cgal/data/meshes/armadillo.off", 0.0),
+        ("cgal/data/meshes/diplodocus.off", 0.0),
+        ("cgal/data/meshes/fandisk_large.off", 0.0),
+        ("cgal/data/meshes/bear.off", 0.0),
+        ("cgal/data/meshes/bear_bis.off", 0.0),
+        ("cgal/data/meshes/homer.off", 0.0),
+        ("cgal/data/meshes/dino.off", 0.0),
+        ("cgal/data/meshes/anchor_dense.off", 4.0),
+        ("cgal/data/meshes/retinal.off", 0.0),
+        ("cgal/data/meshes/knot1.off", 1.0),
+        ("cgal/data/meshes/triceratops.off", 0.0),
+        ("cgal/data/meshes/elephant.off", 3.0),
+        ("cgal/data/meshes/knot.off", 1.0),
+        ("cgal/data/meshes/blobby-shuffled.off", 0.0),
+        ("cgal/data/meshes/blobby.off", 0.0),
+        ("bunny/bunny.off", 0.0),
+        ("cgal/data/meshes/ellipe0.003.off", 0.0),
+        ("cgal/data/meshes/sphere966.off", 0.0),
+        ("cgal/data/meshes/cube-meshed.off", 0.0),
+        ("cgal/data/meshes/larger_sphere.off", 0.0),
+        ("cgal/data/meshes/double-torus-example.off", 2.0),
+        ("cgal/data/meshes/eight.off", 2.0),
+    ] {
+        let points = off_vertices(&dir.join(name));
+        let r = snap(&points, None, &SnapParams::default(), &NoProgress).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let t = &r.topology;
+        assert!(t.closed && t.edge_manifold && t.vertex_manifold && t.consistently_oriented, "{name}: {t:?}");
+        assert_eq!(t.genus, Some(genus), "{name}: {t:?}");
+        assert_eq!(r.mesh.vertices, points, "{name}");
+        let used = r.points_used as f64 / points.len() as f64;
+        assert!(used >= 0.9, "{name}: {used:.3} of the points used");
+    }
+}

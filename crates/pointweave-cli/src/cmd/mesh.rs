@@ -301,6 +301,8 @@ fn report_snap(
         "smooth_snap_iterations": r.smooth_snap_iterations,
         "leak_retries": r.leak_retries,
         "gaps_closed": r.gaps_closed,
+        "fan_neighbours": r.fan_neighbours,
+        "sampling_regularity": r.sampling_regularity,
         "topology": t,
         "stages": crate::report::stages_json(&r.stage_seconds),
         "peak_memory_bytes": peak_memory_bytes(),

@@ -58,10 +58,12 @@ mod grid;
 mod insert;
 mod mates;
 mod patch;
+mod regular;
 mod trace;
 mod voxelize;
 mod well_composed;
 
+use std::cell::OnceCell;
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -127,6 +129,11 @@ pub struct SnapParams {
     /// manifold of the same genus. Only when the voxel asked for is at most one spacing: a
     /// coarser grid asks for a decimated mesh.
     pub insert_unused: bool,
+    /// For a regular sampling (median `d₈ / d₁` below 2.6: mesh vertices, a scanner's grid), try
+    /// first the cover of fans among the 16 nearest neighbours on a 0.7 × finer grid, and fall
+    /// back to the default attempts if it leaks (on; only with a relative voxel size of at most
+    /// one spacing). The wide fans reach across narrow gaps of the shape and bridge them.
+    pub narrow_first: bool,
     /// Cap on the voxel tests of the voxelization (bounding-box cells summed over the cover
     /// triangles), against a voxel size far below the spacing (4·10⁹).
     pub max_voxel_tests: u64,
@@ -141,6 +148,7 @@ impl Default for SnapParams {
             close_gaps: true,
             insert_unused: true,
             mate_triangles: true,
+            narrow_first: true,
             smooth_snap_iterations: 10,
             smooth_step: 0.5,
             edge_flips: true,
@@ -298,6 +306,12 @@ pub struct SnapResult {
     pub leak_retries: usize,
     /// Whether the cover's gaps were closed (the first attempt leaked).
     pub gaps_closed: bool,
+    /// Neighbours the fans of the cover that held were built from: [`SnapParams::k`], or 16 for
+    /// the narrow cover of a regular sampling ([`SnapParams::narrow_first`]).
+    pub fan_neighbours: usize,
+    /// The sampling's median `d₈ / d₁` (about 3.2 for random samples, below 2.6 regular; NaN
+    /// when it could not be measured).
+    pub sampling_regularity: f64,
     /// Topology of the output (the `pointweave check` report).
     pub topology: TopologyReport,
     /// Wall time per stage, seconds.
@@ -327,18 +341,39 @@ pub fn snap(
     let sample = SurfaceSample::build(points, normals, params.k, progress)?;
     let spacing = average_spacing(&sample.tree)?;
     lap("normals", &mut stages);
-    progress.start("Delaunay cover", 0);
-    let dn = sample.delaunay()?;
-    let mut cover: Vec<[u32; 3]> = delaunay_cover(dn).into_iter().map(|(t, _)| t).collect();
-    if params.mate_triangles {
-        cover.extend(mates::mate_triangles(&sample, dn));
-        cover.par_sort_unstable();
-        cover.dedup();
-    }
-    progress.finish();
-    let cover_triangles = cover.len();
-    let triangles: Vec<[Point3; 3]> = cover.iter().map(|t| t.map(|i| points[i as usize])).collect();
-    drop(cover);
+    // A regular sampling tries the narrow cover on a finer grid first (`regular`).
+    let regularity = regular::sampling_regularity(&sample.neighbourhoods);
+    let narrow_first = params.narrow_first
+        && sample.k > regular::NARROW_K
+        && regularity.is_some_and(|r| r < regular::REGULAR_MAX)
+        && matches!(params.voxel, VoxelSize::Spacings(r) if r <= 1.0);
+    // The default cover on `sample`; the narrow one on its own sample of the 16 nearest (normals
+    // too: on a small cloud 32 neighbours smooth the normals across thin parts).
+    let full: OnceCell<(Vec<[Point3; 3]>, usize)> = OnceCell::new();
+    let narrow: OnceCell<(SurfaceSample, Vec<[Point3; 3]>, usize)> = OnceCell::new();
+    let cover_of = |narrow_cover: bool| -> Result<(&SurfaceSample, &[[Point3; 3]], usize), SnapError> {
+        if narrow_cover {
+            if narrow.get().is_none() {
+                let own = SurfaceSample::build(points, normals, regular::NARROW_K, progress)?;
+                progress.start("Delaunay cover", 0);
+                let (t, c) = build_cover(&own, params.mate_triangles)?;
+                progress.finish();
+                let _ = narrow.set((own, t, c));
+            }
+            let (own, t, c) = narrow.get().expect("set above");
+            Ok((own, t, *c))
+        } else {
+            if full.get().is_none() {
+                progress.start("Delaunay cover", 0);
+                let built = build_cover(&sample, params.mate_triangles)?;
+                progress.finish();
+                let _ = full.set(built);
+            }
+            let (t, c) = full.get().expect("set above");
+            Ok((&sample, t, *c))
+        }
+    };
+    let first_cover = cover_of(narrow_first)?;
     lap("cover", &mut stages);
     if progress.is_cancelled() {
         return Err(SnapError::Cancelled);
@@ -353,41 +388,65 @@ pub fn snap(
             "voxel size {base:e} (spacing {spacing:e}) must be positive and finite"
         )));
     }
-    // Attempts: as asked; then, if the outside leaks in, with the cover's gaps closed; then
-    // coarser (relative voxel sizes only).
-    let mut attempts = vec![(base, false)];
+    // Attempts (narrow cover?, voxel size, closing?): the narrow cover on a finer grid for a
+    // regular sampling; then as asked; then, if the outside leaks in, with the cover's gaps
+    // closed; then coarser (relative voxel sizes only).
+    let mut attempts = Vec::new();
+    if narrow_first {
+        attempts.push((true, base * regular::NARROW_RESOLUTION, false));
+    }
+    attempts.push((false, base, false));
     if params.close_gaps {
-        attempts.push((base, true));
+        attempts.push((false, base, true));
     }
     if matches!(params.voxel, VoxelSize::Spacings(_)) {
         let mut h = base;
         for _ in 0..params.coarsen_on_leak {
             h *= 1.5;
-            attempts.push((h, params.close_gaps));
+            attempts.push((false, h, params.close_gaps));
         }
     }
     // Insertion fills the mesh up to every point; a grid asked coarser than the spacing asks for
     // a decimated mesh, so it gets none.
     let insert = params.insert_unused && base <= spacing * (1.0 + 1e-9);
-    let cover = Cover { triangles: &triangles, count: cover_triangles, spacing, insert };
     let mut last_leak = None;
     let mut voxels = None;
-    for (attempt, &(h, closing)) in attempts.iter().enumerate() {
+    for (attempt, &(narrow_cover, h, closing)) in attempts.iter().enumerate() {
         let last = attempt + 1 == attempts.len();
-        let close_next = attempts.get(attempt + 1).is_some_and(|&(next, c)| c && next == h);
+        let close_next = attempts.get(attempt + 1).is_some_and(|&(n, next, c)| n == narrow_cover && c && next == h);
         let at = (h, closing, last, close_next);
-        match snap_at(points, &sample, &cover, at, &mut voxels, params, progress, &mut stages) {
+        let (on, triangles, count) = if attempt == 0 { first_cover } else { cover_of(narrow_cover)? };
+        let cover = Cover { triangles, count, spacing, insert };
+        match snap_at(points, on, &cover, at, &mut voxels, params, progress, &mut stages) {
             Ok(None) => {}
             Err(leak @ SnapError::Holes { .. }) => last_leak = Some(leak),
             Ok(Some(mut r)) => {
                 r.leak_retries = attempt;
                 r.gaps_closed = closing;
+                r.fan_neighbours = on.k;
+                r.sampling_regularity = regularity.unwrap_or(f64::NAN);
                 return Ok(r);
             }
             Err(e) => return Err(e),
         }
     }
+    let cover_triangles = full.get().map(|c| c.1).or(narrow.get().map(|c| c.2)).unwrap_or(0);
     Err(last_leak.unwrap_or(SnapError::NoSurface { cover_triangles }))
+}
+
+/// The Delaunay cover of `sample` (its fans, with their Delaunay mates when `mates`) as point
+/// triples, and its triangle count.
+fn build_cover(sample: &SurfaceSample, mates: bool) -> Result<(Vec<[Point3; 3]>, usize), SnapError> {
+    let points = sample.points();
+    let dn = sample.delaunay()?;
+    let mut cover: Vec<[u32; 3]> = delaunay_cover(dn).into_iter().map(|(t, _)| t).collect();
+    if mates {
+        cover.extend(mates::mate_triangles(sample, dn));
+        cover.par_sort_unstable();
+        cover.dedup();
+    }
+    let count = cover.len();
+    Ok((cover.iter().map(|t| t.map(|i| points[i as usize])).collect(), count))
 }
 
 /// The traced outer surfaces of the voxels `sorted` (the cover's, sorted), after the closing
@@ -621,6 +680,8 @@ fn snap_at(
         smooth_snap_iterations: iterations,
         leak_retries: 0,
         gaps_closed: closing,
+        fan_neighbours: 0,
+        sampling_regularity: f64::NAN,
         topology,
         mesh,
         stage_seconds: stages.clone(),
