@@ -60,6 +60,7 @@ mod mates;
 mod patch;
 mod regular;
 mod trace;
+mod voxel_set;
 mod voxelize;
 mod well_composed;
 
@@ -67,10 +68,11 @@ use std::cell::OnceCell;
 use std::time::Instant;
 
 use rayon::prelude::*;
-use rustc_hash::{FxHashMap, FxHashSet};
+use rustc_hash::FxHashSet;
 
 use self::collapse::{collapse_to_points, CollapseCounts, CollapseMesh};
 use self::grid::{dir_vector, face_corners, pack, unpack, xyz_order, Grid, CELLS, MARGIN};
+use self::voxel_set::{FaceSet, VoxelSet};
 use crate::graph::UnionFind;
 use crate::local_delaunay::{delaunay_cover, LocalDelaunayError};
 use crate::mesh::{topology_report, MeshError, TopologyReport};
@@ -468,8 +470,7 @@ fn voxel_surface(mut sorted: Vec<u64>, closing: bool, h: f64) -> Result<VoxelSur
         sorted = closing::close(&sorted);
     }
     let closing_voxels = sorted.len() - cover_voxels;
-    let mut black: FxHashSet<u64> = FxHashSet::with_capacity_and_hasher(sorted.len(), Default::default());
-    black.extend(sorted.iter().copied());
+    let mut black = VoxelSet::from_keys(&sorted);
     let cap = sorted.len().max(1000);
     let repair_voxels = match well_composed::make_well_composed(&mut black, &mut sorted, cap) {
         Ok(n) => n,
@@ -482,7 +483,7 @@ fn voxel_surface(mut sorted: Vec<u64>, closing: bool, h: f64) -> Result<VoxelSur
     };
     let traced = trace_components(&black, &sorted);
     let back_to_back = back_to_back_share(&traced);
-    let tracer_bytes = black.capacity() * 9 + traced.visited.capacity() * 10 + sorted.capacity() * 8;
+    let tracer_bytes = black.bytes() + traced.visited.bytes() + sorted.capacity() * 8;
     Ok(VoxelSurface { back_to_back, tracer_bytes, black_voxels: black.len(), repair_voxels, closing_voxels, traced })
 }
 
@@ -731,7 +732,7 @@ fn back_to_back_share(traced: &Traced) -> f64 {
             let back = grid::opposite(d);
             let mut cell = b;
             for _ in 0..BACK_DEPTH {
-                if traced.visited.get(&cell).is_some_and(|bits| bits & (1 << back) != 0) {
+                if traced.visited.get(cell) & (1 << back) != 0 {
                     return true;
                 }
                 cell = grid::step(cell, back);
@@ -753,13 +754,13 @@ struct Traced {
     /// Components skipped as enclosed.
     nested_skipped: usize,
     /// Visited faces (for the memory figure).
-    visited: FxHashMap<u64, u8>,
+    visited: FaceSet,
 }
 
 /// One seed per black component, in the order of the components' lexicographically first voxels;
 /// a component whose seed ray (towards −x) crosses earlier surfaces an odd number of times lies
 /// inside one of them and is skipped.
-fn trace_components(black: &FxHashSet<u64>, sorted: &[u64]) -> Traced {
+fn trace_components(black: &VoxelSet, sorted: &[u64]) -> Traced {
     let index_of = |key: u64| sorted.binary_search(&key).ok();
     let links: Vec<(u32, u32)> = sorted
         .par_iter()
@@ -782,15 +783,14 @@ fn trace_components(black: &FxHashSet<u64>, sorted: &[u64]) -> Traced {
     }
     let mut seeds: Vec<u64> = first.into_iter().flatten().collect();
     seeds.sort_unstable_by_key(|&k| xyz_order(k));
-    let mut visited: FxHashMap<u64, u8> = FxHashMap::default();
+    let mut visited = FaceSet::default();
     let (mut faces, mut surface_of_face) = (Vec::new(), Vec::new());
     let (mut surfaces, mut nested_skipped) = (0u32, 0usize);
     for seed in seeds {
         let [i, j, k] = unpack(seed);
         // Parity of the x-faces of earlier surfaces on the ray from the seed towards −x.
         if surfaces > 0 {
-            let crossings: u32 =
-                (0..i).filter_map(|x| visited.get(&pack(x, j, k))).map(|bits| (bits & 0b11).count_ones()).sum();
+            let crossings: u32 = (0..i).map(|x| (visited.get(pack(x, j, k)) & 0b11).count_ones()).sum();
             if crossings % 2 == 1 {
                 nested_skipped += 1;
                 continue;
@@ -1134,7 +1134,7 @@ mod tests {
         let h = 0.02;
         let grid = Grid { origin: Point3::splat(-1.0 - MARGIN as f64 * h), h };
         let mut sorted = voxelize::voxelize(&grid, &tris);
-        let mut black: FxHashSet<u64> = sorted.iter().copied().collect();
+        let mut black = VoxelSet::from_keys(&sorted);
         well_composed::make_well_composed(&mut black, &mut sorted, 1 << 20).unwrap();
         let traced = trace_components(&black, &sorted);
         assert_eq!(traced.surfaces, 1);

@@ -10,26 +10,18 @@
 
 use std::collections::VecDeque;
 
-use rustc_hash::FxHashMap;
-
 use super::grid::{opposite, side_directions, step};
-use rustc_hash::FxHashSet;
+use super::voxel_set::{FaceSet, VoxelSet};
 
 /// The faces of one traced surface, `(voxel, direction)`, in discovery order.
 pub(crate) type Faces = Vec<(u64, u8)>;
 
 /// Traces the surface through the seed face; `visited` (voxel → direction bits) is shared
 /// between surfaces so that a second seed on the same surface is recognised.
-pub(crate) fn trace(black: &FxHashSet<u64>, seed: (u64, u8), visited: &mut FxHashMap<u64, u8>) -> Faces {
+pub(crate) fn trace(black: &VoxelSet, seed: (u64, u8), visited: &mut FaceSet) -> Faces {
     let mut faces = Vec::new();
     let mut queue = VecDeque::new();
-    let mark = |visited: &mut FxHashMap<u64, u8>, (b, d): (u64, u8)| -> bool {
-        let bits = visited.entry(b).or_insert(0);
-        let was = *bits & (1 << d) != 0;
-        *bits |= 1 << d;
-        !was
-    };
-    if mark(visited, seed) {
+    if visited.insert(seed.0, seed.1) {
         queue.push_back(seed);
     }
     while let Some((b, d)) = queue.pop_front() {
@@ -37,14 +29,14 @@ pub(crate) fn trace(black: &FxHashSet<u64>, seed: (u64, u8), visited: &mut FxHas
         for s in side_directions(d) {
             let bs = step(b, s);
             let bsd = step(bs, d);
-            let next = if black.contains(&bsd) {
+            let next = if black.contains(bsd) {
                 (bsd, opposite(s))
-            } else if black.contains(&bs) {
+            } else if black.contains(bs) {
                 (bs, d)
             } else {
                 (b, s)
             };
-            if mark(visited, next) {
+            if visited.insert(next.0, next.1) {
                 queue.push_back(next);
             }
         }
@@ -57,7 +49,7 @@ mod tests {
     use super::super::grid::{pack, unpack};
     use super::*;
 
-    fn block(lo: [u64; 3], hi: [u64; 3], black: &mut FxHashSet<u64>) {
+    fn block(lo: [u64; 3], hi: [u64; 3], black: &mut rustc_hash::FxHashSet<u64>) {
         for k in lo[2]..hi[2] {
             for j in lo[1]..hi[1] {
                 for i in lo[0]..hi[0] {
@@ -69,11 +61,12 @@ mod tests {
 
     #[test]
     fn a_box_with_a_cavity_gives_its_outer_faces_only() {
-        let mut black = FxHashSet::default();
+        let mut black = rustc_hash::FxHashSet::default();
         block([5, 5, 5], [11, 10, 9], &mut black);
         black.remove(&pack(7, 7, 7)); // a one-voxel cavity, never reached
-        let mut visited = FxHashMap::default();
-        let faces = trace(&black, (pack(5, 5, 5), 1), &mut visited);
+        let mut visited = FaceSet::default();
+        let faces =
+            trace(&VoxelSet::from_keys(&black.iter().copied().collect::<Vec<_>>()), (pack(5, 5, 5), 1), &mut visited);
         let (a, b, c) = (6u64, 5u64, 4u64);
         assert_eq!(faces.len() as u64, 2 * (a * b + b * c + a * c));
         for (cell, d) in &faces {
@@ -87,7 +80,7 @@ mod tests {
     #[test]
     fn a_solid_torus_is_traced_whole() {
         // A square ring: 6×6 outline, 2 thick, 2 tall.
-        let mut black = FxHashSet::default();
+        let mut black = rustc_hash::FxHashSet::default();
         block([3, 3, 3], [9, 9, 5], &mut black);
         for j in 5..7 {
             for i in 5..7 {
@@ -96,8 +89,9 @@ mod tests {
                 }
             }
         }
-        let mut visited = FxHashMap::default();
-        let faces = trace(&black, (pack(3, 3, 3), 1), &mut visited);
+        let mut visited = FaceSet::default();
+        let faces =
+            trace(&VoxelSet::from_keys(&black.iter().copied().collect::<Vec<_>>()), (pack(3, 3, 3), 1), &mut visited);
         // Outer sides 4·6·2, inner sides 4·2·2, top and bottom 2·(36 − 4).
         assert_eq!(faces.len(), 48 + 16 + 64);
     }

@@ -11,9 +11,9 @@
 //! filled voxel, so the result is deterministic.
 
 use rayon::prelude::*;
-use rustc_hash::FxHashSet;
 
 use super::grid::{pack, unpack};
+use super::voxel_set::VoxelSet;
 
 /// For every occupancy mask of a 2×2×2 block (bit `ex + 2ey + 4ez`), the block index of the white
 /// voxel to fill, or `None` when the block is not critical.
@@ -62,18 +62,14 @@ fn block_cell(v: [u64; 3], e: u8) -> u64 {
     pack(v[0] - 1 + u64::from(e & 1), v[1] - 1 + u64::from((e >> 1) & 1), v[2] - 1 + u64::from((e >> 2) & 1))
 }
 
-fn block_mask(black: &FxHashSet<u64>, v: [u64; 3]) -> u8 {
-    (0..8u8).fold(0u8, |m, e| if black.contains(&block_cell(v, e)) { m | (1 << e) } else { m })
+fn block_mask(black: &VoxelSet, v: [u64; 3]) -> u8 {
+    (0..8u8).fold(0u8, |m, e| if black.contains(block_cell(v, e)) { m | (1 << e) } else { m })
 }
 
 /// Makes `black` well-composed by adding voxels; `sorted` (the keys in ascending order) gets the
 /// added keys too. Returns the number of voxels added, or `Err(added)` when more than `cap` would
 /// be needed (the repair would be eating the volume: a sign of a far too fine grid).
-pub(crate) fn make_well_composed(
-    black: &mut FxHashSet<u64>,
-    sorted: &mut Vec<u64>,
-    cap: usize,
-) -> Result<usize, usize> {
+pub(crate) fn make_well_composed(black: &mut VoxelSet, sorted: &mut Vec<u64>, cap: usize) -> Result<usize, usize> {
     let table = fill_table();
     // Critical corners, each reported once: by the lowest black voxel of its block.
     let mut work: Vec<u64> = sorted
@@ -85,7 +81,7 @@ pub(crate) fn make_well_composed(
                 for oy in 0..3u64 {
                     for ox in 0..3u64 {
                         let key = pack(c[0] + ox - 1, c[1] + oy - 1, c[2] + oz - 1);
-                        if black.contains(&key) {
+                        if black.contains(key) {
                             around |= 1 << (ox + 3 * oy + 9 * oz);
                         }
                     }
@@ -140,9 +136,9 @@ pub(crate) fn make_well_composed(
 
 /// Whether the set is well-composed (the test oracle of [`make_well_composed`]).
 #[cfg(test)]
-pub(crate) fn is_well_composed(black: &FxHashSet<u64>) -> bool {
+pub(crate) fn is_well_composed(black: &VoxelSet, keys: &[u64]) -> bool {
     let table = fill_table();
-    black.iter().all(|&cell| {
+    keys.iter().all(|&cell| {
         let c = unpack(cell);
         (0..8u8).all(|d| {
             let v = [c[0] + u64::from(d & 1), c[1] + u64::from((d >> 1) & 1), c[2] + u64::from((d >> 2) & 1)];
@@ -177,18 +173,17 @@ mod tests {
             state >> 33
         };
         for _ in 0..5 {
-            let mut black = FxHashSet::default();
-            for _ in 0..300 {
-                black.insert(pack(4 + next() % 8, 4 + next() % 8, 4 + next() % 8));
-            }
-            let before = black.clone();
-            let mut sorted: Vec<u64> = black.iter().copied().collect();
+            let mut sorted: Vec<u64> = (0..300).map(|_| pack(4 + next() % 8, 4 + next() % 8, 4 + next() % 8)).collect();
             sorted.sort_unstable();
+            sorted.dedup();
+            let before = sorted.clone();
+            let mut black = VoxelSet::from_keys(&sorted);
             let added = make_well_composed(&mut black, &mut sorted, 100_000).unwrap();
-            assert!(before.is_subset(&black));
+            assert!(before.iter().all(|&k| black.contains(k)));
             assert_eq!(black.len(), before.len() + added);
             assert_eq!(sorted.len(), black.len());
-            assert!(is_well_composed(&black));
+            assert!(sorted.iter().all(|&k| black.contains(k)));
+            assert!(is_well_composed(&black, &sorted));
         }
     }
 }
