@@ -16,14 +16,18 @@
 //! point that no vertex uses yet. Collapses run in ascending vertex order, so the result is
 //! deterministic.
 
+/// The triangles of one vertex.
+pub(crate) type FaceList = smallvec::SmallVec<[u32; 8]>;
+
 /// A closed triangle mesh under edge collapses.
 pub(crate) struct CollapseMesh {
     /// Triangles (dead ones keep their last indices).
     pub triangles: Vec<[u32; 3]>,
     /// Whether each triangle is alive.
     pub alive: Vec<bool>,
-    /// The live triangles of every vertex.
-    pub faces_of: Vec<Vec<u32>>,
+    /// The live triangles of every vertex (inline up to 8: a grid vertex is in 4–8 triangles, so
+    /// building the mesh allocates nothing per vertex).
+    pub faces_of: Vec<FaceList>,
     /// The vertex each vertex was merged into (itself while alive).
     pub merged_into: Vec<u32>,
 }
@@ -31,7 +35,7 @@ pub(crate) struct CollapseMesh {
 impl CollapseMesh {
     /// A mesh of `vertex_count` vertices and `triangles`.
     pub(crate) fn new(vertex_count: usize, triangles: Vec<[u32; 3]>) -> Self {
-        let mut faces_of = vec![Vec::with_capacity(6); vertex_count];
+        let mut faces_of = vec![FaceList::new(); vertex_count];
         for (f, t) in triangles.iter().enumerate() {
             for &v in t {
                 faces_of[v as usize].push(f as u32);
@@ -127,7 +131,7 @@ impl CollapseMesh {
         for &f in &shared {
             self.alive[f as usize] = false;
             for w in self.triangles[f as usize] {
-                self.faces_of[w as usize].retain(|&g| g != f);
+                self.faces_of[w as usize].retain(|g| *g != f);
             }
         }
         let moved = std::mem::take(&mut self.faces_of[u as usize]);

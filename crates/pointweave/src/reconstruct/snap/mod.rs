@@ -811,15 +811,19 @@ fn repair_folds(points: &[Point3], normals: &[Vector3], triangles: &mut Vec<[u32
     let folded = |t: [u32; 3]| is_flipped(points, normals, t);
     let removed = remove_fold_vertices(triangles, points.len(), &folded);
     let patches =
-        if triangles.iter().any(|&t| folded(t)) { patch::repair_folds(points, normals, triangles) } else { 0 };
+        if triangles.par_iter().any(|&t| folded(t)) { patch::repair_folds(points, normals, triangles) } else { 0 };
     (removed, patches)
 }
 
 /// Removes the folds that flips left by collapsing a vertex of each folded triangle into the
 /// neighbour that leaves no new fold (link condition kept, so the mesh stays a closed manifold of
 /// the same genus); a few passes. Returns the vertices removed.
-fn remove_fold_vertices(triangles: &mut Vec<[u32; 3]>, point_count: usize, folded: &dyn Fn([u32; 3]) -> bool) -> usize {
-    if !triangles.iter().any(|&t| folded(t)) {
+fn remove_fold_vertices(
+    triangles: &mut Vec<[u32; 3]>,
+    point_count: usize,
+    folded: &(dyn Fn([u32; 3]) -> bool + Sync),
+) -> usize {
+    if !triangles.par_iter().any(|&t| folded(t)) {
         return 0;
     }
     let mut mesh = CollapseMesh::new(point_count, std::mem::take(triangles));
@@ -833,7 +837,11 @@ fn remove_fold_vertices(triangles: &mut Vec<[u32; 3]>, point_count: usize, folde
         if pass == 4 {
             strict = false;
         }
-        let bad: Vec<[u32; 3]> = mesh.live_triangles().map(|(_, t)| t).filter(|&t| folded(t)).collect();
+        let bad: Vec<[u32; 3]> = (0..mesh.triangles.len())
+            .into_par_iter()
+            .filter(|&f| mesh.alive[f] && folded(mesh.triangles[f]))
+            .map(|f| mesh.triangles[f])
+            .collect();
         if bad.is_empty() {
             break;
         }
@@ -925,7 +933,15 @@ impl Context<'_> {
     /// Snaps the grid mesh at `positions` (module docs, steps 4–5 without the iteration).
     fn snap_once(&self, positions: &[Point3], flips: bool, leak_share: f64) -> Result<Snapped, SnapError> {
         let gm = self.grid_mesh;
+        let t0 = Instant::now();
+        let dbg = std::env::var_os("PW_DEBUG_TIMES").is_some();
+        let tick = |l: &str| {
+            if dbg {
+                eprintln!("{l} {:.2}", t0.elapsed().as_secs_f64())
+            }
+        };
         let mut point_of: Vec<u32> = positions.par_iter().map(|&g| self.nearest(g)).collect();
+        tick("nearest");
         // Surfaces reaching fewer than 4 distinct points are dropped.
         let mut distinct: Vec<(u32, u32)> =
             point_of.iter().zip(&gm.vertex_surface).map(|(&p, &s)| (s, p)).collect::<Vec<_>>();
@@ -972,6 +988,7 @@ impl Context<'_> {
             });
         }
 
+        tick("two-sided");
         // Triangles: each quad along the diagonal with the closer snapped ends.
         let pts = self.points;
         let mut triangles = Vec::with_capacity(2 * gm.quads.len());
@@ -991,7 +1008,9 @@ impl Context<'_> {
             }
             tri_dir.extend([d, d]);
         }
+        tick("triangles");
         let mut mesh = CollapseMesh::new(positions.len(), triangles);
+        tick("collapse mesh");
         let counts = collapse_to_points(
             &mut mesh,
             &mut point_of,
@@ -1003,6 +1022,7 @@ impl Context<'_> {
                 out.into_iter().map(|n| n.index).collect()
             },
         );
+        tick("collapse");
         // Output triangles, and the outward normal of every used point from its grid triangles.
         let mut out = Vec::new();
         let mut outward: Vec<(Vector3, bool)> = vec![(Vector3::ZERO, false); self.point_count];
@@ -1030,9 +1050,12 @@ impl Context<'_> {
             .collect();
         drop(outward);
         let mut tmp = TriMesh { vertices: pts.to_vec(), triangles: out };
+        tick("output");
         let folds_initial = flipped_against(&tmp, &normals);
         let edge_flips = if flips && folds_initial > 0 { flip_to_normals(&mut tmp, &normals) } else { 0 };
+        tick("flips");
         let (vertices_removed, fold_patches) = repair_folds(pts, &normals, &mut tmp.triangles);
+        tick("repair");
         let folded = |t: [u32; 3]| is_flipped(pts, &normals, t);
         let fold_points: Vec<u32> =
             tmp.triangles.iter().filter(|&&t| folded(t)).flat_map(|t| t.iter().copied()).collect();

@@ -22,6 +22,7 @@
 //! a check is tried again one ring larger (up to [`MAX_RINGS`]); folds left after that go to the
 //! smooth-snap iteration as before.
 
+use rayon::prelude::*;
 use rustc_hash::{FxHashMap, FxHashSet};
 
 use crate::boundary::classify::crossings;
@@ -38,23 +39,19 @@ pub(crate) const MAX_RINGS: usize = 3;
 pub(crate) fn repair_folds(points: &[Point3], normals: &[Vector3], triangles: &mut Vec<[u32; 3]>) -> usize {
     let mut replaced = 0;
     for rings in 1..=MAX_RINGS {
-        let folded: Vec<usize> = (0..triangles.len()).filter(|&f| is_flipped(points, normals, triangles[f])).collect();
+        let folded: Vec<usize> =
+            (0..triangles.len()).into_par_iter().filter(|&f| is_flipped(points, normals, triangles[f])).collect();
         if folded.is_empty() {
             break;
         }
-        let mut faces_of: FxHashMap<u32, Vec<u32>> = FxHashMap::default();
-        for (f, t) in triangles.iter().enumerate() {
-            for &v in t {
-                faces_of.entry(v).or_default().push(f as u32);
-            }
-        }
+        let faces_of = VertexFaces::new(points.len(), triangles);
         // The patch triangles: `rings` rings around the folded triangles' vertices.
         let mut vertices: FxHashSet<u32> = folded.iter().flat_map(|&f| triangles[f]).collect();
         let mut in_patch: FxHashSet<u32> = FxHashSet::default();
         for ring in 0..rings {
             let frontier: Vec<u32> = vertices.iter().copied().collect();
             for v in frontier {
-                for &f in &faces_of[&v] {
+                for &f in faces_of.of(v) {
                     if in_patch.insert(f) && ring + 1 < rings {
                         vertices.extend(triangles[f as usize]);
                     }
@@ -107,13 +104,47 @@ pub(crate) fn repair_folds(points: &[Point3], normals: &[Vector3], triangles: &m
     replaced
 }
 
+/// The triangles of every vertex, in CSR form (built in two linear passes, no map).
+struct VertexFaces {
+    offsets: Vec<u32>,
+    faces: Vec<u32>,
+}
+
+impl VertexFaces {
+    fn new(vertex_count: usize, triangles: &[[u32; 3]]) -> Self {
+        let mut offsets = vec![0u32; vertex_count + 1];
+        for t in triangles {
+            for &v in t {
+                offsets[v as usize + 1] += 1;
+            }
+        }
+        for i in 0..vertex_count {
+            offsets[i + 1] += offsets[i];
+        }
+        let mut fill = offsets.clone();
+        let mut faces = vec![0u32; triangles.len() * 3];
+        for (f, t) in triangles.iter().enumerate() {
+            for &v in t {
+                faces[fill[v as usize] as usize] = f as u32;
+                fill[v as usize] += 1;
+            }
+        }
+        VertexFaces { offsets, faces }
+    }
+
+    /// The triangles of `v`, ascending.
+    fn of(&self, v: u32) -> &[u32] {
+        &self.faces[self.offsets[v as usize] as usize..self.offsets[v as usize + 1] as usize]
+    }
+}
+
 /// The re-triangulation of the patch `group` (triangle indices), or `None` when a check fails
 /// (module docs).
 fn retriangulate(
     points: &[Point3],
     normals: &[Vector3],
     triangles: &[[u32; 3]],
-    faces_of: &FxHashMap<u32, Vec<u32>>,
+    faces_of: &VertexFaces,
     group: &[u32],
 ) -> Option<Vec<[u32; 3]>> {
     // Directed edges of the patch; the boundary ones have no reverse in it.
@@ -207,7 +238,7 @@ fn retriangulate(
             && !directed.contains(&(a, b))
             && !directed.contains(&(b, a))
         {
-            let joined = faces_of[&a].iter().any(|&f| !in_group.contains(&f) && triangles[f as usize].contains(&b));
+            let joined = faces_of.of(a).iter().any(|&f| !in_group.contains(&f) && triangles[f as usize].contains(&b));
             if joined {
                 return None;
             }
