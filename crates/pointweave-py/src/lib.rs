@@ -314,6 +314,8 @@ fn mesh<'py>(
                 "voxel_size": r.voxel_size,
                 "folds": r.folds,
                 "leak_retries": r.leak_retries,
+                "fan_neighbours": r.fan_neighbours,
+                "sampling_regularity": r.sampling_regularity,
                 "tracer_bytes": r.tracer_bytes,
                 "topology": r.topology,
                 "stages": stages(&r.stage_seconds),

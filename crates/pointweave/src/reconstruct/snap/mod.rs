@@ -49,6 +49,14 @@
 //!   (2 → 0), knot (1 → 5), knot1 (4 → 3) and dino (1 → 0). On more than one thread the closing's
 //!   surface is traced alongside the first attempt's (both tracers are sequential), so a leak
 //!   costs no extra wall time; the result is the same on any thread count.
+//! * Regular samplings first: 32-neighbour fans also reach across narrow gaps of the shape and
+//!   bridge them (extra handles, closed tunnels). When the sampling is regular (`regular`: the
+//!   median `d₈ / d₁` below 2.6, as for mesh vertices or a scanner's grid, against about 3.2 for a
+//!   random sample), the first attempt uses fans of the 16 nearest neighbours (with normals from
+//!   them) on a 0.7-spacing grid, and the default attempts follow only if it leaks
+//!   ([`SnapParams::narrow_first`]). Of the 36 closed development-set vertex clouds this gives
+//!   dino, double-torus-example, elephant, knot1 and triceratops their reference genus (24 right,
+//!   was 19); random samples never take this path, so nothing is lost at 1M points.
 //! * Unused points stay in the output as unreferenced vertices: vertices are the input points in
 //!   input order, with their attributes.
 
@@ -933,15 +941,7 @@ impl Context<'_> {
     /// Snaps the grid mesh at `positions` (module docs, steps 4–5 without the iteration).
     fn snap_once(&self, positions: &[Point3], flips: bool, leak_share: f64) -> Result<Snapped, SnapError> {
         let gm = self.grid_mesh;
-        let t0 = Instant::now();
-        let dbg = std::env::var_os("PW_DEBUG_TIMES").is_some();
-        let tick = |l: &str| {
-            if dbg {
-                eprintln!("{l} {:.2}", t0.elapsed().as_secs_f64())
-            }
-        };
         let mut point_of: Vec<u32> = positions.par_iter().map(|&g| self.nearest(g)).collect();
-        tick("nearest");
         // Surfaces reaching fewer than 4 distinct points are dropped.
         let mut distinct: Vec<(u32, u32)> =
             point_of.iter().zip(&gm.vertex_surface).map(|(&p, &s)| (s, p)).collect::<Vec<_>>();
@@ -987,8 +987,6 @@ impl Context<'_> {
                 example: two_sided.first().map_or(0, |&p| p as usize),
             });
         }
-
-        tick("two-sided");
         // Triangles: each quad along the diagonal with the closer snapped ends.
         let pts = self.points;
         let mut triangles = Vec::with_capacity(2 * gm.quads.len());
@@ -1008,9 +1006,7 @@ impl Context<'_> {
             }
             tri_dir.extend([d, d]);
         }
-        tick("triangles");
         let mut mesh = CollapseMesh::new(positions.len(), triangles);
-        tick("collapse mesh");
         let counts = collapse_to_points(
             &mut mesh,
             &mut point_of,
@@ -1022,7 +1018,6 @@ impl Context<'_> {
                 out.into_iter().map(|n| n.index).collect()
             },
         );
-        tick("collapse");
         // Output triangles, and the outward normal of every used point from its grid triangles.
         let mut out = Vec::new();
         let mut outward: Vec<(Vector3, bool)> = vec![(Vector3::ZERO, false); self.point_count];
@@ -1050,12 +1045,9 @@ impl Context<'_> {
             .collect();
         drop(outward);
         let mut tmp = TriMesh { vertices: pts.to_vec(), triangles: out };
-        tick("output");
         let folds_initial = flipped_against(&tmp, &normals);
         let edge_flips = if flips && folds_initial > 0 { flip_to_normals(&mut tmp, &normals) } else { 0 };
-        tick("flips");
         let (vertices_removed, fold_patches) = repair_folds(pts, &normals, &mut tmp.triangles);
-        tick("repair");
         let folded = |t: [u32; 3]| is_flipped(pts, &normals, t);
         let fold_points: Vec<u32> =
             tmp.triangles.iter().filter(|&&t| folded(t)).flat_map(|t| t.iter().copied()).collect();
