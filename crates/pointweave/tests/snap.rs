@@ -234,7 +234,7 @@ fn regular_samplings_get_the_narrow_cover_and_keep_their_tunnels() {
 /// vertex-manifold, the reference genus, at least 90% of the points used. Not yet handled (the
 /// issue 7 note has the figures): the sparse CAD vertex sets whose cover leaks (anchor, bull,
 /// handle, helmet, joint, pinion, pinion_small), elk and man (extra handles), hand and
-/// rotor_small (85–86% of the points used), 3torus (19 points).
+/// rotor_small (88% and 85% of the points used), 3torus (19 points).
 #[test]
 #[ignore = "needs POINTWEAVE_DATA"]
 fn closed_development_set_vertex_clouds_give_their_genus() {
