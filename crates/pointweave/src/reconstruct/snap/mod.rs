@@ -383,6 +383,9 @@ pub fn snap(
             Ok((&sample, t, *c))
         }
     };
+    // The narrow cover is only a first try: if its own sample cannot be built (its 16-neighbour
+    // normals fail where the 32-neighbour ones did not), the default attempts run alone.
+    let narrow_first = narrow_first && cover_of(true).is_ok();
     let first_cover = cover_of(narrow_first)?;
     lap("cover", &mut stages);
     if progress.is_cancelled() {
