@@ -357,36 +357,35 @@ pub fn snap(
         && sample.k > regular::NARROW_K
         && regularity.is_some_and(|r| r < regular::REGULAR_MAX)
         && matches!(params.voxel, VoxelSize::Spacings(r) if r <= 1.0);
-    // The default cover on `sample`; the narrow one on its own sample of the 16 nearest (normals
-    // too: on a small cloud 32 neighbours smooth the normals across thin parts).
-    let full: OnceCell<(Vec<[Point3; 3]>, usize)> = OnceCell::new();
-    let narrow: OnceCell<(SurfaceSample, Vec<[Point3; 3]>, usize)> = OnceCell::new();
-    let cover_of = |narrow_cover: bool| -> Result<(&SurfaceSample, &[[Point3; 3]], usize), SnapError> {
-        if narrow_cover {
-            if narrow.get().is_none() {
-                let own = SurfaceSample::build(points, normals, regular::NARROW_K, progress)?;
-                progress.start("Delaunay cover", 0);
-                let (t, c) = build_cover(&own, params.mate_triangles)?;
-                progress.finish();
-                let _ = narrow.set((own, t, c));
-            }
-            let (own, t, c) = narrow.get().expect("set above");
-            Ok((own, t, *c))
-        } else {
-            if full.get().is_none() {
-                progress.start("Delaunay cover", 0);
-                let built = build_cover(&sample, params.mate_triangles)?;
-                progress.finish();
-                let _ = full.set(built);
-            }
-            let (t, c) = full.get().expect("set above");
-            Ok((&sample, t, *c))
-        }
+    // The narrow cover on its own sample of the 16 nearest (normals too: on a small cloud 32
+    // neighbours smooth the normals across thin parts). It is only a first try: if its sample
+    // cannot be built, the default attempts run alone. The default cover is built when needed.
+    let build = |on: &SurfaceSample| -> Result<(Vec<[Point3; 3]>, usize), SnapError> {
+        progress.start("Delaunay cover", 0);
+        let built = build_cover(on, params.mate_triangles);
+        progress.finish();
+        built
     };
-    // The narrow cover is only a first try: if its own sample cannot be built (its 16-neighbour
-    // normals fail where the 32-neighbour ones did not), the default attempts run alone.
-    let narrow_first = narrow_first && cover_of(true).is_ok();
-    let first_cover = cover_of(narrow_first)?;
+    let narrow: Option<(SurfaceSample, Vec<[Point3; 3]>, usize)> = narrow_first
+        .then(|| {
+            let own = SurfaceSample::build(points, normals, regular::NARROW_K, progress).ok()?;
+            let (t, c) = build(&own).ok()?;
+            Some((own, t, c))
+        })
+        .flatten();
+    let narrow_first = narrow.is_some();
+    let full: OnceCell<(Vec<[Point3; 3]>, usize)> = OnceCell::new();
+    let cover_of = |narrow_cover: bool| -> Result<(&SurfaceSample, &[[Point3; 3]], usize), SnapError> {
+        if let (true, Some((own, t, c))) = (narrow_cover, &narrow) {
+            return Ok((own, t, *c));
+        }
+        if full.get().is_none() {
+            let _ = full.set(build(&sample)?);
+        }
+        let (t, c) = full.get().expect("set above");
+        Ok((&sample, t, *c))
+    };
+    cover_of(narrow_first)?;
     lap("cover", &mut stages);
     if progress.is_cancelled() {
         return Err(SnapError::Cancelled);
@@ -428,7 +427,7 @@ pub fn snap(
         let last = attempt + 1 == attempts.len();
         let close_next = attempts.get(attempt + 1).is_some_and(|&(n, next, c)| n == narrow_cover && c && next == h);
         let at = (h, closing, last, close_next);
-        let (on, triangles, count) = if attempt == 0 { first_cover } else { cover_of(narrow_cover)? };
+        let (on, triangles, count) = cover_of(narrow_cover)?;
         let cover = Cover { triangles, count, spacing, insert };
         match snap_at(points, on, &cover, at, &mut voxels, params, progress, &mut stages) {
             Ok(None) => {}
@@ -443,7 +442,7 @@ pub fn snap(
             Err(e) => return Err(e),
         }
     }
-    let cover_triangles = full.get().map(|c| c.1).or(narrow.get().map(|c| c.2)).unwrap_or(0);
+    let cover_triangles = full.get().map(|c| c.1).or(narrow.as_ref().map(|c| c.2)).unwrap_or(0);
     Err(last_leak.unwrap_or(SnapError::NoSurface { cover_triangles }))
 }
 

@@ -14,26 +14,58 @@ use rustc_hash::FxHashMap;
 
 use super::grid::{pack, unpack};
 
-/// A set of voxel keys ([`super::grid::pack`]).
-#[derive(Clone, Debug, Default)]
-pub(crate) struct VoxelSet {
-    index: FxHashMap<u64, u32>,
-    blocks: Vec<[u64; 8]>,
-    len: usize,
-}
-
-/// The block of `key` and the bit of `key` in it.
+/// The block of `key` and the position of `key` in it (0..512).
 #[inline]
 fn split(key: u64) -> (u64, usize) {
     let [i, j, k] = unpack(key);
     (pack(i >> 3, j >> 3, k >> 3), ((i & 7) | ((j & 7) << 3) | ((k & 7) << 6)) as usize)
 }
 
+/// Blocks of 8³ voxels stored as `B`, only those that were written to.
+#[derive(Clone, Debug, Default)]
+struct Blocks<B> {
+    index: FxHashMap<u64, u32>,
+    blocks: Vec<B>,
+}
+
+impl<B: Copy + Default> Blocks<B> {
+    /// The block of `key`, if stored, and `key`'s position in it.
+    #[inline]
+    fn get(&self, key: u64) -> (Option<&B>, usize) {
+        let (block, at) = split(key);
+        (self.index.get(&block).map(|&b| &self.blocks[b as usize]), at)
+    }
+
+    /// The block of `key` (created empty if new) and `key`'s position in it.
+    #[inline]
+    fn get_mut(&mut self, key: u64) -> (&mut B, usize) {
+        let (block, at) = split(key);
+        let next = self.blocks.len() as u32;
+        let b = *self.index.entry(block).or_insert(next);
+        if b == next {
+            self.blocks.push(B::default());
+        }
+        (&mut self.blocks[b as usize], at)
+    }
+
+    /// Bytes held (map entries with their control byte, and the blocks).
+    fn bytes(&self) -> usize {
+        self.index.capacity() * 13 + self.blocks.capacity() * std::mem::size_of::<B>()
+    }
+}
+
+/// A set of voxel keys ([`super::grid::pack`]): one bit per voxel.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct VoxelSet {
+    blocks: Blocks<[u64; 8]>,
+    len: usize,
+}
+
 impl VoxelSet {
     /// The set of `keys` (any order, repeats allowed).
     pub(crate) fn from_keys(keys: &[u64]) -> Self {
         let mut set = VoxelSet::default();
-        set.index.reserve(keys.len() / 64 + 16);
+        set.blocks.index.reserve(keys.len() / 64 + 16);
         for &k in keys {
             set.insert(k);
         }
@@ -43,20 +75,14 @@ impl VoxelSet {
     /// Whether `key` is in the set.
     #[inline]
     pub(crate) fn contains(&self, key: u64) -> bool {
-        let (block, bit) = split(key);
-        self.index.get(&block).is_some_and(|&b| self.blocks[b as usize][bit >> 6] & (1 << (bit & 63)) != 0)
+        let (block, bit) = self.blocks.get(key);
+        block.is_some_and(|words| words[bit >> 6] & (1 << (bit & 63)) != 0)
     }
 
     /// Adds `key`; returns whether it was new.
     pub(crate) fn insert(&mut self, key: u64) -> bool {
-        let (block, bit) = split(key);
-        let next = self.blocks.len() as u32;
-        let b = *self.index.entry(block).or_insert(next);
-        if b == next {
-            self.blocks.push([0; 8]);
-        }
-        let word = &mut self.blocks[b as usize][bit >> 6];
-        let mask = 1 << (bit & 63);
+        let (words, bit) = self.blocks.get_mut(key);
+        let (word, mask) = (&mut words[bit >> 6], 1 << (bit & 63));
         let new = *word & mask == 0;
         *word |= mask;
         self.len += usize::from(new);
@@ -68,37 +94,41 @@ impl VoxelSet {
         self.len
     }
 
-    /// Bytes held (map entries with their control byte, and the blocks).
+    /// Bytes held.
     pub(crate) fn bytes(&self) -> usize {
-        self.index.capacity() * 13 + self.blocks.capacity() * 64
+        self.blocks.bytes()
     }
 }
 
 /// Faces `(voxel, direction)` as six direction bits per voxel, in blocks of 8³ voxels.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct FaceSet {
-    index: FxHashMap<u64, u32>,
-    blocks: Vec<[u8; 512]>,
+    blocks: Blocks<FaceBlock>,
+}
+
+/// The direction bytes of one block.
+#[derive(Clone, Copy, Debug)]
+struct FaceBlock([u8; 512]);
+
+impl Default for FaceBlock {
+    fn default() -> Self {
+        FaceBlock([0; 512])
+    }
 }
 
 impl FaceSet {
     /// The direction bits of `voxel` (bit `d` for the face towards direction `d`).
     #[inline]
     pub(crate) fn get(&self, voxel: u64) -> u8 {
-        let (block, at) = split(voxel);
-        self.index.get(&block).map_or(0, |&b| self.blocks[b as usize][at])
+        let (block, at) = self.blocks.get(voxel);
+        block.map_or(0, |b| b.0[at])
     }
 
     /// Adds face `(voxel, d)`; returns whether it was new.
     #[inline]
     pub(crate) fn insert(&mut self, voxel: u64, d: u8) -> bool {
-        let (block, at) = split(voxel);
-        let next = self.blocks.len() as u32;
-        let b = *self.index.entry(block).or_insert(next);
-        if b == next {
-            self.blocks.push([0; 512]);
-        }
-        let bits = &mut self.blocks[b as usize][at];
+        let (block, at) = self.blocks.get_mut(voxel);
+        let bits = &mut block.0[at];
         let new = *bits & (1 << d) == 0;
         *bits |= 1 << d;
         new
@@ -106,7 +136,7 @@ impl FaceSet {
 
     /// Bytes held.
     pub(crate) fn bytes(&self) -> usize {
-        self.index.capacity() * 13 + self.blocks.capacity() * 512
+        self.blocks.bytes()
     }
 }
 
