@@ -102,10 +102,12 @@ fn main() {
     let configs: Vec<(&str, &CsrMatrix, SolverChoice, FillOrdering)> = vec![
         ("mean value", &system.rows, SolverChoice::Lu, FillOrdering::Amd),
         ("mean value", &system.rows, SolverChoice::Bicgstab, FillOrdering::Amd),
+        ("mean value", &system.rows, SolverChoice::Multigrid, FillOrdering::Amd),
         ("uniform (symmetric)", &symmetric, SolverChoice::Cholesky, FillOrdering::Amd),
         ("uniform (symmetric)", &symmetric, SolverChoice::Cholesky, FillOrdering::Natural),
         ("uniform (symmetric)", &symmetric, SolverChoice::ConjugateGradient, FillOrdering::Amd),
         ("uniform (symmetric)", &symmetric, SolverChoice::Lu, FillOrdering::Amd),
+        ("uniform (symmetric)", &symmetric, SolverChoice::Multigrid, FillOrdering::Amd),
     ];
     let mut reference: Vec<(&str, Vec<[f64; 2]>)> = Vec::new();
     let mut table = vec![

@@ -156,6 +156,46 @@ fn direct_and_iterative_solves_agree() {
 }
 
 #[test]
+fn multigrid_and_direct_solves_give_the_same_map_and_triangulation() {
+    // Forced multigrid on a small cloud, and the automatic choice on one above
+    // MULTIGRID_MIN_UNKNOWNS: the same parameters as LU to well below the spacing, and the
+    // same triangles.
+    for (n, choice) in [(3000, SolverChoice::Multigrid), (60_000, SolverChoice::Auto)] {
+        let sample = shapes::disc_height_field(n, 6);
+        let mut lu = MeshlessParams::default();
+        lu.solver.choice = SolverChoice::Lu;
+        let direct = meshless(&sample.points, Some(&sample.normals), &lu, &NoProgress).unwrap();
+        let mut params = MeshlessParams::default();
+        params.solver.choice = choice;
+        let mg = meshless(&sample.points, Some(&sample.normals), &params, &NoProgress).unwrap();
+        let report = &mg.triangulation.solve;
+        assert_eq!(report.method, SolverChoice::Multigrid, "n {n}: {}", report.reason);
+        assert!(report.iterations.iter().all(|&i| i <= 40), "n {n}: {:?}", report.iterations);
+        let worst = direct
+            .triangulation
+            .uv
+            .iter()
+            .zip(&mg.triangulation.uv)
+            .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
+            .fold(0.0f64, f64::max);
+        assert!(worst < 1e-9, "n {n}: multigrid differs from LU by {worst}");
+        let canon = |t: &[[u32; 3]]| {
+            let mut s: Vec<[u32; 3]> = t
+                .iter()
+                .map(|t| {
+                    let mut t = *t;
+                    t.sort_unstable();
+                    t
+                })
+                .collect();
+            s.sort_unstable();
+            s
+        };
+        assert_eq!(canon(&mg.triangulation.mesh.triangles), canon(&direct.triangulation.mesh.triangles), "n {n}");
+    }
+}
+
+#[test]
 fn clouds_that_do_not_fit_are_refused_with_the_reason() {
     // Closed: a sphere has no boundary.
     let sphere = shapes::sphere(3000, 1.0, 3);

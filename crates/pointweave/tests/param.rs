@@ -90,7 +90,7 @@ fn direct_and_iterative_solvers_agree() {
         let expected = if symmetric { SolverChoice::Cholesky } else { SolverChoice::Lu };
         assert_eq!(auto.solve.method, expected, "{kind:?}: {}", auto.solve.reason);
         assert!(auto.solve.backward_error < 1e-15, "{kind:?}: {:e}", auto.solve.backward_error);
-        let mut others = vec![run(SolverChoice::Lu), run(SolverChoice::Bicgstab)];
+        let mut others = vec![run(SolverChoice::Lu), run(SolverChoice::Bicgstab), run(SolverChoice::Multigrid)];
         if symmetric {
             others.push(run(SolverChoice::Cholesky));
             others.push(run(SolverChoice::ConjugateGradient));

@@ -70,8 +70,9 @@ pub enum SpacingArg {
 /// Linear solver choices.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum SolverArg {
-    /// Chosen from the matrix: Cholesky for symmetric weights (tutte, reciprocal, cotangent),
-    /// LU otherwise, iterative when the factors would not fit in memory (the default).
+    /// Chosen from the matrix: multigrid-preconditioned Krylov for M-matrices of 50,000 unknowns
+    /// or more, else Cholesky for symmetric weights (tutte, reciprocal, cotangent) and LU
+    /// otherwise, iterative when the factors would not fit in memory (the default).
     Auto,
     /// Sparse Cholesky (symmetric weights only).
     Cholesky,
@@ -81,6 +82,9 @@ pub enum SolverArg {
     Cg,
     /// Jacobi-preconditioned BiCGSTAB (least memory).
     Bicgstab,
+    /// Aggregation multigrid as the preconditioner of CG (symmetric weights) or BiCGSTAB: the
+    /// fastest for large clouds, memory proportional to the matrix.
+    Multigrid,
 }
 
 impl SolverArg {
@@ -91,6 +95,7 @@ impl SolverArg {
             SolverArg::Lu => SolverChoice::Lu,
             SolverArg::Cg => SolverChoice::ConjugateGradient,
             SolverArg::Bicgstab => SolverChoice::Bicgstab,
+            SolverArg::Multigrid => SolverChoice::Multigrid,
         }
     }
 }

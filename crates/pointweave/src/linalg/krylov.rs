@@ -156,8 +156,9 @@ pub fn conjugate_gradient(a: &CsrMatrix, b: &[f64], x0: Option<&[f64]>, params: 
     finish(a, b, x, max_iterations, params.tolerance, Some("iteration limit"))
 }
 
-/// A symmetric positive definite approximation `B ≈ A⁻¹` that conjugate gradients apply to each
-/// residual. It must be deterministic (the same bits for any thread count).
+/// An approximation `B ≈ A⁻¹` that a Krylov solver applies to each residual: symmetric positive
+/// definite for conjugate gradients, any fixed linear map for BiCGSTAB. It must be deterministic
+/// (the same bits for any thread count).
 pub trait Preconditioner: Sync {
     /// `z = B r`.
     fn apply(&self, r: &[f64]) -> Vec<f64>;
@@ -370,12 +371,49 @@ pub fn preconditioned_conjugate_gradient_block(
 /// # Panics
 /// If `A` is not square or the vector lengths differ from its size (caller bugs).
 pub fn bicgstab(a: &CsrMatrix, b: &[f64], x0: Option<&[f64]>, params: &IterativeParams) -> IterativeSolution {
-    let (mut x, inv_diag, bn, max_iterations) = match start(a, b, x0, params) {
+    let (x, inv_diag, bn, max_iterations) = match start(a, b, x0, params) {
         Ok(s) => s,
         Err(done) => return done,
     };
+    bicgstab_from(a, b, x, &Jacobi { inv_diag }, bn, max_iterations, params)
+}
+
+/// [`bicgstab`] with any preconditioner `B ≈ A⁻¹` (right preconditioning: the iteration runs on
+/// `A B y = b`, `x = B y`, so the residual it watches is the true one of `A`), for example the
+/// aggregation multigrid of a convex-combination system
+/// ([`super::multigrid::MultigridHierarchy::build_single`]). `B` need not be symmetric, but it
+/// must be a fixed linear map.
+///
+/// # Panics
+/// If `A` is not square or the vector lengths differ from its size (caller bugs).
+pub fn bicgstab_preconditioned(
+    a: &CsrMatrix,
+    b: &[f64],
+    x0: Option<&[f64]>,
+    preconditioner: &dyn Preconditioner,
+    params: &IterativeParams,
+) -> IterativeSolution {
+    let n = a.rows();
+    assert!(a.cols == n && b.len() == n && x0.is_none_or(|x| x.len() == n), "dimensions");
+    let x = x0.map_or_else(|| vec![0.0; n], <[f64]>::to_vec);
+    let bn = norm(b);
+    if bn == 0.0 {
+        return finish(a, b, vec![0.0; n], 0, params.tolerance, None);
+    }
+    bicgstab_from(a, b, x, preconditioner, bn, params.max_iterations.unwrap_or((2 * n).max(100)), params)
+}
+
+/// The BiCGSTAB iteration from `x` (`bn = ‖b‖ > 0`).
+fn bicgstab_from(
+    a: &CsrMatrix,
+    b: &[f64],
+    mut x: Vec<f64>,
+    preconditioner: &dyn Preconditioner,
+    bn: f64,
+    max_iterations: usize,
+    params: &IterativeParams,
+) -> IterativeSolution {
     let n = x.len();
-    let precondition = |v: &[f64]| -> Vec<f64> { v.iter().zip(&inv_diag).map(|(vi, di)| vi * di).collect() };
     let mut r = residual(a, &x, b);
     let mut r_hat = r.clone();
     let (mut rho, mut alpha, mut omega) = (1.0f64, 1.0f64, 1.0f64);
@@ -416,14 +454,15 @@ pub fn bicgstab(a: &CsrMatrix, b: &[f64], x0: Option<&[f64]>, params: &Iterative
             .zip(&v)
             .with_min_len(DOT_CHUNK)
             .for_each(|((pi, ri), vi)| *pi = ri + beta * (*pi - omega * vi));
-        let p_hat = precondition(&p);
+        let p_hat = preconditioner.apply(&p);
         v = a.mul_vec(&p_hat);
         let rv = dot(&r_hat, &v);
-        if rv == 0.0 {
+        if rv == 0.0 || !rv.is_finite() {
             return finish(a, b, x, it, params.tolerance, Some("BiCGSTAB breakdown (r̂·v is 0)"));
         }
         alpha = rho / rv;
-        let s: Vec<f64> = r.iter().zip(&v).map(|(ri, vi)| ri - alpha * vi).collect();
+        let mut s = vec![0.0; n];
+        s.par_iter_mut().zip(&r).zip(&v).with_min_len(DOT_CHUNK).for_each(|((si, ri), vi)| *si = ri - alpha * vi);
         it += 1;
         if norm(&s) <= params.tolerance * bn {
             axpy(alpha, &p_hat, &mut x);
@@ -441,13 +480,13 @@ pub fn bicgstab(a: &CsrMatrix, b: &[f64], x0: Option<&[f64]>, params: &Iterative
             // Drifted: go on from x with the true residual (the check at the loop top restarts).
             continue;
         }
-        let s_hat = precondition(&s);
+        let s_hat = preconditioner.apply(&s);
         let t = a.mul_vec(&s_hat);
         let tt = dot(&t, &t);
         omega = if tt == 0.0 { 0.0 } else { dot(&t, &s) / tt };
         axpy(alpha, &p_hat, &mut x);
         axpy(omega, &s_hat, &mut x);
-        r = s.iter().zip(&t).map(|(si, ti)| si - omega * ti).collect();
+        r.par_iter_mut().zip(&s).zip(&t).with_min_len(DOT_CHUNK).for_each(|((ri, si), ti)| *ri = si - omega * ti);
     }
     finish(a, b, x, max_iterations, params.tolerance, Some("iteration limit"))
 }

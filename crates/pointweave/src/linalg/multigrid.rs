@@ -76,6 +76,14 @@ const CHEBYSHEV_RATIO: f64 = 30.0;
 /// Largest coarsest level factored densely (a coarsening that stalls above it is smoothed only).
 const DENSE_LIMIT: usize = 2000;
 
+/// Factor on the coarse correction of a nonsymmetric hierarchy (plain aggregation). A piecewise
+/// constant prolongator represents smooth errors with the energy of a staircase, so the Galerkin
+/// coarse operator is too stiff and its correction too short, by about the coarsening factor's
+/// square root in 2D (Vaněk, Brezina; Notay's "over-correction"). Measured on the meshless
+/// systems of the disc height field (`meshless_solvers`, 50k unknowns, BiCGSTAB to 1e-10):
+/// 1.0 → 31 iterations, 1.3 → 25, 1.6 → 22, 2.0 → 18, 2.5 and 3.0 → 17.5.
+const OVER_CORRECTION: f64 = 2.0;
+
 /// Marks a point in no aggregate yet.
 const UNSET: u32 = u32::MAX;
 
@@ -88,6 +96,9 @@ pub struct MultigridHierarchy {
     /// `(B_l, M_l)` of the coarse levels `l = 1, 2, …` (index `l − 1`).
     coarse: Vec<(CsrMatrix, CsrMatrix)>,
     smoother_degree: usize,
+    /// Whether the operators are symmetric ([`Self::build_single`] of a nonsymmetric matrix
+    /// is not): it decides the smoother bounds and the factor of the coarsest level.
+    symmetric: bool,
 }
 
 impl MultigridHierarchy {
@@ -115,6 +126,50 @@ impl MultigridHierarchy {
         candidates: &[&[f64]],
         params: &MultigridParams,
     ) -> Self {
+        Self::build_from(b, m, candidates, params, true)
+    }
+
+    /// The hierarchy of one square matrix `A` with a positive diagonal, symmetric or not: the
+    /// convex-combination systems of chapters 3, 6 and 7 (M-matrices: nonpositive off-diagonal
+    /// entries, rows weakly diagonally dominant, strictly where a row touches the fixed border).
+    /// Use the cycle with `λ = 0` ([`Self::at`]`(0.0, a, …)`).
+    ///
+    /// * **Symmetric `A`:** the smoothed aggregation of [`Self::build`]`(a, a)`, a symmetric
+    ///   positive definite cycle for conjugate gradients.
+    /// * **Nonsymmetric `A`:** aggregates from the strength of the symmetric part
+    ///   `S = (A + Aᵀ)/2`, but *plain* aggregation: the tentative prolongator is not smoothed,
+    ///   and the coarse operators `A_c = P₀ᵀ A P₀` sum the entries between aggregates, so every
+    ///   level is again an M-matrix with a positive diagonal. (Smoothing `P` with `S` fails: the
+    ///   symmetric part of a row-dominant M-matrix is indefinite wherever a column's weights sum
+    ///   to more than its row's, and measured on the meshless systems the Galerkin products lost
+    ///   their positive diagonal two levels down.) The coarse correction is scaled by
+    ///   2 (over-correction: a piecewise constant prolongator makes the coarse operator too stiff), the smoothers use the Gershgorin bound whatever `bounds` says
+    ///   (Lanczos assumes symmetry), and the coarsest level is factored by dense LU. The cycle is
+    ///   a fixed nonsymmetric map: the preconditioner of
+    ///   [`super::krylov::bicgstab_preconditioned`].
+    ///
+    /// Why multigrid: the Jacobi-preconditioned Krylov solvers need `O(√n)` iterations on these
+    /// systems (their condition number grows like `n`), thousands at a million unknowns, and a
+    /// sparse LU's factors grow like `n log n` (2.5 GB at a million); with the cycle BiCGSTAB
+    /// needs about twenty iterations whatever `n`, in memory proportional to `nnz(A)`.
+    ///
+    /// # Panics
+    /// If `a` is not square (a caller bug).
+    pub fn build_single(a: &CsrMatrix, params: &MultigridParams) -> Self {
+        assert_eq!(a.cols, a.rows(), "shapes");
+        let mut s = a.add_scaled(1.0, &a.transpose());
+        s.values.iter_mut().for_each(|v| *v *= 0.5);
+        let symmetric = super::solve::asymmetric_row(a).is_none();
+        Self::build_from(a, &s, &[], params, symmetric)
+    }
+
+    fn build_from(
+        b: &CsrMatrix,
+        m: &CsrMatrix,
+        candidates: &[&[f64]],
+        params: &MultigridParams,
+        symmetric: bool,
+    ) -> Self {
         assert!(b.rows() == m.rows() && b.cols == m.cols && m.cols == m.rows(), "shapes");
         assert!(candidates.len() <= 3 && candidates.iter().all(|c| c.len() == m.rows()), "candidates");
         let mut hierarchy = MultigridHierarchy {
@@ -122,6 +177,7 @@ impl MultigridHierarchy {
             restrictions: Vec::new(),
             coarse: Vec::new(),
             smoother_degree: params.smoother_degree.max(1),
+            symmetric,
         };
         let n = m.rows();
         let directions = if candidates.is_empty() { 0 } else { params.directions.min(3) };
@@ -147,7 +203,8 @@ impl MultigridHierarchy {
             if p0.cols as f64 > 0.8 * cur_m.rows() as f64 {
                 break;
             }
-            let p = smooth_prolongator(&cur_m, p0);
+            // Plain aggregation for a nonsymmetric matrix (`build_single`).
+            let p = if symmetric { smooth_prolongator(&cur_m, p0) } else { p0 };
             let pt = p.transpose();
             let next_b = pt.mul_mat(&cur_b.mul_mat(&p));
             let next_m = pt.mul_mat(&cur_m.mul_mat(&p));
@@ -214,14 +271,24 @@ impl MultigridHierarchy {
         bounds: SmootherBounds,
     ) -> Option<Multigrid<'a>> {
         assert_eq!(fine.size(), a.rows(), "the fine operator's size");
-        let mut operators: Vec<CsrMatrix> = self.coarse.iter().map(|(b, m)| b.add_scaled(lambda, m)).collect();
+        let mut operators: Vec<CsrMatrix> =
+            self.coarse.iter().map(|(b, m)| if lambda == 0.0 { b.clone() } else { b.add_scaled(lambda, m) }).collect();
+        let bounds = if self.symmetric { bounds } else { SmootherBounds::Gershgorin };
         let mut smoothers = Vec::with_capacity(self.levels());
         for level in 0..self.levels() {
             let op = if level == 0 { a } else { &operators[level - 1] };
             smoothers.push(Smoother::new(op, bounds)?);
         }
         let coarsest = if self.coarse.is_empty() { a } else { operators.last().expect("a coarse level") };
-        let dense = (coarsest.rows() <= DENSE_LIMIT).then(|| DenseCholesky::factor(coarsest)).flatten();
+        let dense = if coarsest.rows() <= DENSE_LIMIT {
+            if self.symmetric {
+                DenseCholesky::factor(coarsest).map(DenseFactor::Cholesky)
+            } else {
+                DenseLu::factor(coarsest).map(DenseFactor::Lu)
+            }
+        } else {
+            None
+        };
         // Without a dense factor (a one-level hierarchy of a large matrix), the coarsest level is
         // only smoothed.
         if dense.is_none() && coarsest.rows() <= DENSE_LIMIT {
@@ -250,7 +317,7 @@ pub struct Multigrid<'a> {
     /// `A_l` of the coarse levels.
     operators: Vec<CsrMatrix>,
     smoothers: Vec<Smoother>,
-    coarsest: Option<DenseCholesky>,
+    coarsest: Option<DenseFactor>,
 }
 
 impl std::fmt::Debug for Multigrid<'_> {
@@ -290,8 +357,9 @@ impl<'a> Multigrid<'a> {
         let coarse_rs = self.hierarchy.restrictions[level].mul_vecs(&as_slices(&rs));
         let coarse_xs = self.cycle(level + 1, &as_slices(&coarse_rs));
         let corrections = self.hierarchy.prolongators[level].mul_vecs(&as_slices(&coarse_xs));
+        let scale = if self.hierarchy.symmetric { 1.0 } else { OVER_CORRECTION };
         for (x, c) in xs.iter_mut().zip(&corrections) {
-            axpy(1.0, c, x);
+            axpy(scale, c, x);
         }
         smoother.smooth(a, bs, &mut xs, degree);
         xs
@@ -700,6 +768,86 @@ fn spectral_radius_with_zeros(m: &CsrMatrix, inv_diag: &[f64]) -> f64 {
 }
 
 /// Dense Cholesky factor `A = R Rᵀ` (lower triangle, row-major) of a small SPD matrix.
+/// The dense factor of the coarsest level.
+#[derive(Clone, Debug)]
+enum DenseFactor {
+    Cholesky(DenseCholesky),
+    Lu(DenseLu),
+}
+
+impl DenseFactor {
+    fn solve(&self, b: &[f64]) -> Vec<f64> {
+        match self {
+            DenseFactor::Cholesky(f) => f.solve(b),
+            DenseFactor::Lu(f) => f.solve(b),
+        }
+    }
+}
+
+/// Dense LU with partial pivoting (row-major `L\U` in place, `perm[k]` the original row of
+/// pivot row `k`).
+#[derive(Clone, Debug)]
+struct DenseLu {
+    n: usize,
+    lu: Vec<f64>,
+    perm: Vec<usize>,
+}
+
+impl DenseLu {
+    /// `None` for a zero or non-finite pivot (numerically singular).
+    fn factor(a: &CsrMatrix) -> Option<Self> {
+        let n = a.rows();
+        let mut lu = vec![0.0; n * n];
+        for i in 0..n {
+            let (cols, vals) = a.row(i);
+            for (&j, &v) in cols.iter().zip(vals) {
+                lu[i * n + j as usize] = v;
+            }
+        }
+        let mut perm: Vec<usize> = (0..n).collect();
+        for k in 0..n {
+            let p = (k..n).max_by(|&x, &y| lu[x * n + k].abs().total_cmp(&lu[y * n + k].abs())).expect("k < n");
+            let pivot = lu[p * n + k];
+            if pivot == 0.0 || !pivot.is_finite() {
+                return None;
+            }
+            if p != k {
+                for c in 0..n {
+                    lu.swap(p * n + c, k * n + c);
+                }
+                perm.swap(p, k);
+            }
+            let (top, rest) = lu.split_at_mut((k + 1) * n);
+            let pivot_row = &top[k * n..];
+            for row in rest.chunks_exact_mut(n) {
+                let f = row[k] / pivot;
+                row[k] = f;
+                if f != 0.0 {
+                    for (x, u) in row[k + 1..].iter_mut().zip(&pivot_row[k + 1..]) {
+                        *x -= f * u;
+                    }
+                }
+            }
+        }
+        Some(DenseLu { n, lu, perm })
+    }
+
+    #[allow(clippy::needless_range_loop)] // triangular solves read y and the factor by index
+    fn solve(&self, b: &[f64]) -> Vec<f64> {
+        let n = self.n;
+        let mut y: Vec<f64> = self.perm.iter().map(|&p| b[p]).collect();
+        for i in 0..n {
+            let s: f64 = (0..i).map(|k| self.lu[i * n + k] * y[k]).sum();
+            y[i] -= s;
+        }
+        for i in (0..n).rev() {
+            let s: f64 = (i + 1..n).map(|k| self.lu[i * n + k] * y[k]).sum();
+            y[i] = (y[i] - s) / self.lu[i * n + i];
+        }
+        y
+    }
+}
+
 #[derive(Clone, Debug)]
 struct DenseCholesky {
     n: usize,
@@ -791,6 +939,80 @@ mod tests {
         let gram = l.gram(&l.transpose());
         let weights: Vec<f64> = (0..m * m).map(|i| 1.0 + 0.5 * ((i * 7919) % 13) as f64 / 13.0).collect();
         (CsrMatrix::from_diagonal(&weights), gram)
+    }
+
+    /// A nonsymmetric convex-combination system on the interior of an `(m + 2)²` grid: each
+    /// point's four directed weights drawn in [0.5, 2) (so `w_ij ≠ w_ji`), rows unnormalized
+    /// (diagonal = the weight sum), the border's columns moved out (rows next to it strictly
+    /// dominant): the kind of M-matrix the meshless parameterization solves.
+    fn convex_system(m: usize, seed: u64) -> CsrMatrix {
+        let mut rng = pointweave_testkit::Rng::new(seed);
+        let id = |x: usize, y: usize| (y * m + x) as u32;
+        let rows: Vec<Vec<(u32, f64)>> = (0..m * m)
+            .map(|i| {
+                let (x, y) = (i % m, i / m);
+                let mut row = Vec::new();
+                let mut sum = 0.0;
+                for (dx, dy) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)] {
+                    let w = rng.range(0.5, 2.0);
+                    sum += w;
+                    let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+                    if nx >= 0 && ny >= 0 && (nx as usize) < m && (ny as usize) < m {
+                        row.push((id(nx as usize, ny as usize), -w));
+                    }
+                }
+                row.push((i as u32, sum));
+                row
+            })
+            .collect();
+        CsrMatrix::from_rows(m * m, rows).unwrap()
+    }
+
+    #[test]
+    fn single_matrix_multigrid_solves_a_nonsymmetric_convex_combination_system_in_few_iterations() {
+        use crate::linalg::krylov::{bicgstab, bicgstab_preconditioned};
+        for (m, seed) in [(40usize, 1u64), (120, 2)] {
+            let a = convex_system(m, seed);
+            let n = a.rows();
+            let h = MultigridHierarchy::build_single(&a, &MultigridParams { coarse_size: 50, ..Default::default() });
+            assert!(!h.symmetric && h.levels() >= 3, "levels {}", h.levels());
+            // Plain aggregation keeps every level an M-matrix with a positive diagonal.
+            for (c, _) in &h.coarse {
+                for i in 0..c.rows() {
+                    let (cols, vals) = c.row(i);
+                    for (&j, &v) in cols.iter().zip(vals) {
+                        assert!(if j as usize == i { v > 0.0 } else { v <= 0.0 }, "coarse ({i},{j}) = {v}");
+                    }
+                }
+            }
+            let mg = h.at(0.0, &a, SmootherBounds::Estimated).expect("a usable cycle");
+            let b: Vec<f64> = (0..n).map(|i| ((i * 37) % 19) as f64 - 9.0).collect();
+            let params = IterativeParams { tolerance: 1e-12, max_iterations: Some(10 * n) };
+            let with = bicgstab_preconditioned(&a, &b, None, &mg, &params);
+            let jacobi = bicgstab(&a, &b, None, &params);
+            assert!(with.converged && jacobi.converged, "{} {}", with.relative_residual, jacobi.relative_residual);
+            assert!(with.iterations <= 25, "m {m}: {} iterations", with.iterations);
+            assert!(
+                with.iterations * 4 < jacobi.iterations,
+                "m {m}: {} vs Jacobi {}",
+                with.iterations,
+                jacobi.iterations
+            );
+            let scale = jacobi.x.iter().map(|v| v.abs()).fold(0.0, f64::max);
+            let diff = with.x.iter().zip(&jacobi.x).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+            assert!(diff <= 1e-8 * scale, "m {m}: difference {diff}");
+        }
+    }
+
+    #[test]
+    fn single_matrix_multigrid_of_a_symmetric_matrix_is_the_pair_hierarchy() {
+        let l = grid_laplacian(30).add_scaled(1.0, &CsrMatrix::from_diagonal(&vec![1e-3; 900]));
+        let params = MultigridParams { coarse_size: 40, ..Default::default() };
+        let single = MultigridHierarchy::build_single(&l, &params);
+        let pair = MultigridHierarchy::build(&l, &l, &params);
+        assert!(single.symmetric);
+        assert_eq!(single.prolongators, pair.prolongators);
+        assert_eq!(single.sizes(), pair.sizes());
     }
 
     #[test]

@@ -9,7 +9,17 @@
 //!    matrix then has its spectrum in `[1 − ρ, 1 + ρ]` with `ρ ≤ ½`, so CG converges in a few
 //!    dozen iterations whatever the size, faster than any factorization (the well-conditioned
 //!    systems of chapter 9 with small λ).
-//! 2. **Symmetric with a positive diagonal** (uniform, reciprocal and cotangent weights on a
+//! 2. **An M-matrix of at least [`MULTIGRID_MIN_UNKNOWNS`] unknowns** (positive diagonal,
+//!    nonpositive off-diagonal entries, rows weakly diagonally dominant: every convex-combination
+//!    system of chapters 3, 6 and 7, symmetric or not): aggregation multigrid as the
+//!    preconditioner of block CG (symmetric) or BiCGSTAB
+//!    ([`super::multigrid::MultigridHierarchy::build_single`]). Its memory is a few times the
+//!    matrix's and its iterations do not grow much with the size, where a factor's memory and
+//!    time grow like `n log n` and `n^1.5` (on the 1M-point disc with four holes: 7.2 s and
+//!    1.6 GB peak for the whole run's solve, against 20.8 s and 4.9 GB with LU). A multigrid
+//!    solve that fails (a coarse level without a usable factor, or no convergence) falls back
+//!    to rules 3 and 4 and says so in the reason.
+//! 3. **Symmetric with a positive diagonal** (uniform, reciprocal and cotangent weights on a
 //!    symmetric stencil, before row normalization; normal equations): sparse Cholesky with an
 //!    AMD ordering, if its factor (known exactly from the symbolic analysis, before any numeric
 //!    work) fits in the memory budget; else Jacobi-PCG. A Cholesky that meets a non-positive pivot
@@ -17,7 +27,7 @@
 //!    [`SYMMETRY_TOLERANCE`] (cotangent weights computed from each end of an edge differ in the
 //!    last bits); the direct solve is refined against the true matrix, so the residual reported
 //!    is that of `A` itself.
-//! 3. **Otherwise** (mean value and shape-preserving weights; kNN stencils): sparse LU with
+//! 4. **Otherwise** (mean value and shape-preserving weights; kNN stencils): sparse LU with
 //!    COLAMD and partial pivoting if its estimated factors fit the budget (estimate: twice the
 //!    Cholesky factor of the symmetrized pattern, times 1.5 for COLAMD's weaker ordering); else
 //!    Jacobi-BiCGSTAB, the low-memory fallback.
@@ -32,7 +42,11 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::direct::{CholeskySymbolic, DirectError, FillOrdering, LuFactor};
-use super::krylov::{bicgstab, conjugate_gradient, norm, residual, IterativeParams};
+use super::krylov::{
+    bicgstab, bicgstab_preconditioned, conjugate_gradient, norm, preconditioned_conjugate_gradient_block, residual,
+    IterativeParams,
+};
+use super::multigrid::{MultigridHierarchy, MultigridParams, SmootherBounds};
 use super::CsrMatrix;
 
 /// Largest relative difference `|a_ij − a_ji| / max(|a_ij|, |a_ji|)` still called symmetric.
@@ -56,6 +70,10 @@ pub enum SolverChoice {
     ConjugateGradient,
     /// Jacobi-preconditioned BiCGSTAB.
     Bicgstab,
+    /// Aggregation multigrid as the preconditioner of conjugate gradients (symmetric matrices)
+    /// or BiCGSTAB (the others); for M-matrices such as convex-combination systems
+    /// ([`super::multigrid::MultigridHierarchy::build_single`]).
+    Multigrid,
 }
 
 impl SolverChoice {
@@ -67,6 +85,7 @@ impl SolverChoice {
             SolverChoice::Lu => "lu",
             SolverChoice::ConjugateGradient => "cg",
             SolverChoice::Bicgstab => "bicgstab",
+            SolverChoice::Multigrid => "multigrid",
         }
     }
 }
@@ -203,7 +222,7 @@ pub(crate) fn default_budget() -> usize {
 }
 
 /// The first row that differs from its column by more than [`SYMMETRY_TOLERANCE`].
-fn asymmetric_row(a: &CsrMatrix) -> Option<usize> {
+pub(crate) fn asymmetric_row(a: &CsrMatrix) -> Option<usize> {
     (0..a.rows()).into_par_iter().with_min_len(4096).find_first(|&i| {
         let (cols, vals) = a.row(i);
         cols.iter().zip(vals).any(|(&j, &v)| {
@@ -237,6 +256,26 @@ fn jacobi_ratio(a: &CsrMatrix) -> Option<f64> {
 }
 
 /// `direct` when `bytes` fit in `budget`, else `fallback`, with the reason.
+/// Whether `a` is an M-matrix of the convex-combination kind: every diagonal entry positive and
+/// finite, every off-diagonal entry nonpositive, and every row weakly diagonally dominant
+/// (off-diagonal magnitudes summing to at most the diagonal, up to round-off).
+fn is_weakly_dominant_m_matrix(a: &CsrMatrix) -> bool {
+    (0..a.rows()).into_par_iter().with_min_len(4096).all(|i| {
+        let (cols, vals) = a.row(i);
+        let (mut diag, mut off) = (0.0, 0.0);
+        for (&j, &v) in cols.iter().zip(vals) {
+            if j as usize == i {
+                diag += v;
+            } else if v > 0.0 || !v.is_finite() {
+                return false;
+            } else {
+                off -= v;
+            }
+        }
+        diag > 0.0 && diag.is_finite() && off <= diag * (1.0 + 1e-9)
+    })
+}
+
 fn by_budget(
     what: &str,
     bytes: usize,
@@ -277,6 +316,137 @@ fn residuals(a: &CsrMatrix, x: &[Vec<f64>], rhs: &[&[f64]]) -> (f64, f64) {
         let worst = |m: f64, v: f64| if v.is_nan() || m.is_nan() { f64::NAN } else { m.max(v) };
         (worst(rel, relative), worst(back, backward))
     })
+}
+
+/// Fewest unknowns for which the automatic choice takes [`SolverChoice::Multigrid`] for an
+/// M-matrix. Measured on the meshless systems of the disc height field (`meshless_solvers`
+/// bench, benches/README.md): below this a sparse LU or Cholesky is as fast and exact.
+pub const MULTIGRID_MIN_UNKNOWNS: usize = 50_000;
+
+/// Degree of the multigrid smoother for a nonsymmetric M-matrix: 1, one Jacobi step (damped by
+/// 0.97) before and after the coarse correction. Measured on the 1M-point disc with four holes
+/// (`benches/compare_mesh.py`, 939,105 unknowns, BiCGSTAB to 1e-12, 2 threads): degree 1 took
+/// 42 + 39 iterations in 6.1 s, 3 took 48 + 47 in 13.6 s, 4 took 25 + 27 in 9.7 s, 6 took
+/// 20 + 19 in 9.9 s. The cycle's cost is its passes over memory, and one sweep is the cheapest
+/// per unit of error removed.
+const NONSYMMETRIC_SMOOTHER_DEGREE: usize = 1;
+
+/// Iterations at most of a multigrid-preconditioned solve (the measured ones take 15–50).
+const MULTIGRID_MAX_ITERATIONS: usize = 400;
+
+/// A converged multigrid solve.
+struct MultigridOutcome {
+    x: Vec<Vec<f64>>,
+    iterations: Vec<usize>,
+    setup_seconds: f64,
+}
+
+/// Why a multigrid solve gave up.
+#[derive(Clone, Copy, Debug)]
+struct MultigridFailure {
+    residual: f64,
+    iterations: usize,
+    reason: &'static str,
+}
+
+impl std::fmt::Display for MultigridFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} at relative residual {:e} after {} iterations", self.reason, self.residual, self.iterations)
+    }
+}
+
+/// Aggregation multigrid (`MultigridHierarchy::build_single`) as the preconditioner of block CG
+/// (symmetric) or of BiCGSTAB per column: the solutions, the iterations per column and the
+/// set-up time.
+fn multigrid_solve(
+    a: &CsrMatrix,
+    rhs: &[&[f64]],
+    x0: Option<Vec<&[f64]>>,
+    symmetric: bool,
+    params: &SolverParams,
+) -> Result<MultigridOutcome, MultigridFailure> {
+    let start = Instant::now();
+    let smoother_degree =
+        if symmetric { MultigridParams::default().smoother_degree } else { NONSYMMETRIC_SMOOTHER_DEGREE };
+    let hierarchy =
+        MultigridHierarchy::build_single(a, &MultigridParams { smoother_degree, ..MultigridParams::default() });
+    let failure = |reason| MultigridFailure { residual: f64::NAN, iterations: 0, reason };
+    let cycle =
+        hierarchy.at(0.0, a, SmootherBounds::Estimated).ok_or(failure("no usable coarse factor or diagonal"))?;
+    let setup = start.elapsed().as_secs_f64();
+    // A cycle that does not work shows in the first hundreds of iterations; the fallback then
+    // takes over instead of the default limit of 2n.
+    let limit = params.iterative.max_iterations.unwrap_or(MULTIGRID_MAX_ITERATIONS).min(MULTIGRID_MAX_ITERATIONS);
+    let iterative = IterativeParams { max_iterations: Some(limit), ..params.iterative };
+    let solutions = if symmetric {
+        preconditioned_conjugate_gradient_block(a, rhs, x0.as_deref(), &iterative, &cycle)
+    } else {
+        rhs.iter()
+            .enumerate()
+            .map(|(c, b)| bicgstab_preconditioned(a, b, x0.as_ref().map(|x| x[c]), &cycle, &iterative))
+            .collect()
+    };
+    let mut xs = Vec::with_capacity(solutions.len());
+    let mut iterations = Vec::with_capacity(solutions.len());
+    for s in solutions {
+        if !s.converged {
+            return Err(MultigridFailure {
+                residual: s.relative_residual,
+                iterations: s.iterations,
+                reason: s.breakdown.unwrap_or("tolerance not reached"),
+            });
+        }
+        iterations.push(s.iterations);
+        xs.push(s.x);
+    }
+    Ok(MultigridOutcome { x: xs, iterations, setup_seconds: setup })
+}
+
+/// The automatic choice among the direct solvers and their low-memory Krylov fallbacks (module
+/// docs, rules 2 and 3): the method, the reason, the Cholesky factor's size and its symbolic
+/// analysis when that is the choice.
+fn direct_choice(
+    a: &CsrMatrix,
+    asymmetric: bool,
+    params: &SolverParams,
+    budget: usize,
+) -> Result<(SolverChoice, String, Option<usize>, Option<CholeskySymbolic>), SolveError> {
+    let n = a.rows();
+    let positive_diagonal = (0..n).all(|i| {
+        let d = a.get(i, i);
+        d > 0.0 && d.is_finite()
+    });
+    if !asymmetric && positive_diagonal {
+        let s = CholeskySymbolic::analyse_with(a, params.ordering)
+            .map_err(|source| SolveError::Direct { method: "cholesky", source })?;
+        let bytes = s.factor_nonzeros().saturating_mul(FACTOR_ENTRY_BYTES);
+        let nonzeros = s.factor_nonzeros();
+        let (choice, reason) = by_budget(
+            "symmetric, positive diagonal; factor",
+            bytes,
+            budget,
+            SolverChoice::Cholesky,
+            SolverChoice::ConjugateGradient,
+        );
+        let symbolic = (choice == SolverChoice::Cholesky).then_some(s);
+        return Ok((choice, reason, Some(nonzeros), symbolic));
+    }
+    let p = if (0..n).all(|i| a.row(i).0.binary_search(&(i as u32)).is_ok()) && !asymmetric {
+        a.clone()
+    } else {
+        symmetrized_pattern(a)
+    };
+    let estimate = CholeskySymbolic::analyse_with(&p, params.ordering)
+        .map(|s| s.factor_nonzeros().saturating_mul(3))
+        .map_err(|source| SolveError::Direct { method: "lu", source })?;
+    let bytes = estimate.saturating_mul(FACTOR_ENTRY_BYTES);
+    let what = if asymmetric {
+        "nonsymmetric; estimated LU factors"
+    } else {
+        "symmetric without a positive diagonal; estimated LU factors"
+    };
+    let (choice, reason) = by_budget(what, bytes, budget, SolverChoice::Lu, SolverChoice::Bicgstab);
+    Ok((choice, reason, None, None))
 }
 
 /// Solves `A x = b` for every `b` in `rhs` with the solver of `params` (module docs);
@@ -343,38 +513,16 @@ pub fn solve_sparse(
                 report.reason =
                     format!("symmetric and strongly diagonally dominant (off-diagonal/diagonal ≤ {rho:.3})");
             }
-            (None, Some(_)) => {
-                let s = CholeskySymbolic::analyse_with(a, params.ordering)
-                    .map_err(|source| SolveError::Direct { method: "cholesky", source })?;
-                let bytes = s.factor_nonzeros().saturating_mul(FACTOR_ENTRY_BYTES);
-                report.factor_nonzeros = Some(s.factor_nonzeros());
-                (choice, report.reason) = by_budget(
-                    "symmetric, positive diagonal; factor",
-                    bytes,
-                    budget,
-                    SolverChoice::Cholesky,
-                    SolverChoice::ConjugateGradient,
+            _ if n >= MULTIGRID_MIN_UNKNOWNS && is_weakly_dominant_m_matrix(a) => {
+                choice = SolverChoice::Multigrid;
+                report.reason = format!(
+                    "{} M-matrix of {n} ≥ {MULTIGRID_MIN_UNKNOWNS} unknowns",
+                    if asymmetric.is_some() { "nonsymmetric" } else { "symmetric" }
                 );
-                if choice == SolverChoice::Cholesky {
-                    symbolic = Some(s);
-                }
             }
             _ => {
-                let p = if (0..n).all(|i| a.row(i).0.binary_search(&(i as u32)).is_ok()) && asymmetric.is_none() {
-                    a.clone()
-                } else {
-                    symmetrized_pattern(a)
-                };
-                let estimate = CholeskySymbolic::analyse_with(&p, params.ordering)
-                    .map(|s| s.factor_nonzeros().saturating_mul(3))
-                    .map_err(|source| SolveError::Direct { method: "lu", source })?;
-                let bytes = estimate.saturating_mul(FACTOR_ENTRY_BYTES);
-                let what = if asymmetric.is_some() {
-                    "nonsymmetric; estimated LU factors"
-                } else {
-                    "symmetric without a positive diagonal; estimated LU factors"
-                };
-                (choice, report.reason) = by_budget(what, bytes, budget, SolverChoice::Lu, SolverChoice::Bicgstab);
+                let direct = direct_choice(a, asymmetric.is_some(), params, budget)?;
+                (choice, report.reason, report.factor_nonzeros, symbolic) = direct;
             }
         },
         forced => {
@@ -436,6 +584,32 @@ pub fn solve_sparse(
                 }
                 break xs;
             }
+            SolverChoice::Multigrid => match multigrid_solve(
+                a,
+                rhs,
+                x0.map(|x| active.iter().map(|&c| x[c]).collect()),
+                asymmetric.is_none(),
+                params,
+            ) {
+                Ok(outcome) => {
+                    report.factor_seconds = outcome.setup_seconds;
+                    report.iterations = outcome.iterations;
+                    break outcome.x;
+                }
+                Err(why) if params.choice == SolverChoice::Auto => {
+                    let direct = direct_choice(a, asymmetric.is_some(), params, budget)?;
+                    (choice, report.reason, report.factor_nonzeros, symbolic) = direct;
+                    report.reason = format!("multigrid failed ({why}), so {}: {}", choice.name(), report.reason);
+                }
+                Err(why) => {
+                    return Err(SolveError::NotConverged {
+                        method: choice.name(),
+                        residual: why.residual,
+                        iterations: why.iterations,
+                        reason: why.reason,
+                    })
+                }
+            },
             SolverChoice::Auto => unreachable!("auto was resolved above"),
         }
     };
@@ -500,6 +674,52 @@ mod tests {
         let s = solve(&indefinite, SolverChoice::Auto, None);
         assert_eq!(s.report.method, SolverChoice::Lu);
         assert!(s.report.reason.contains("not positive"), "{}", s.report.reason);
+    }
+
+    #[test]
+    fn large_m_matrices_get_multigrid_with_the_direct_answer() {
+        // The 5-point Dirichlet Laplacian of a 230 × 230 grid (52,900 unknowns), and for the
+        // nonsymmetric one a convex-combination system on it: each directed edge's weight drawn
+        // in [0.6, 1.4), the diagonal their sum (condition numbers about 2·10⁴).
+        let m = 230usize;
+        let n = m * m;
+        assert!(n >= MULTIGRID_MIN_UNKNOWNS);
+        let grid = |random: bool| {
+            let mut rng = pointweave_testkit::Rng::new(17);
+            let rows = (0..n).map(|i| {
+                let (x, y) = (i % m, i / m);
+                let mut r = Vec::new();
+                let mut sum = 0.0;
+                for (dx, dy) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)] {
+                    let w = if random { rng.range(0.6, 1.4) } else { 1.0 };
+                    sum += w;
+                    let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+                    if nx >= 0 && ny >= 0 && (nx as usize) < m && (ny as usize) < m {
+                        r.push(((ny as usize * m + nx as usize) as u32, -w));
+                    }
+                }
+                r.push((i as u32, sum));
+                r
+            });
+            CsrMatrix::from_rows(n, rows.collect::<Vec<_>>()).unwrap()
+        };
+        for (a, symmetric) in [(grid(false), true), (grid(true), false)] {
+            let s = solve(&a, SolverChoice::Auto, None);
+            assert_eq!(s.report.method, SolverChoice::Multigrid, "{}", s.report.reason);
+            assert!(s.report.reason.contains(if symmetric { "symmetric M-matrix" } else { "nonsymmetric" }));
+            assert!(s.report.iterations.iter().all(|&i| i <= 40), "symmetric {symmetric}: {:?}", s.report.iterations);
+            let lu = solve(&a, SolverChoice::Lu, None);
+            for (x, y) in lu.x.iter().zip(&s.x) {
+                let scale = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let diff = x.iter().zip(y).fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+                // Relative residual 1e-10 times the condition number.
+                assert!(diff <= 2e-6 * scale, "difference {diff:e} at scale {scale:e}");
+            }
+        }
+        // Not an M-matrix (a positive off-diagonal entry): the direct path.
+        let mut other = grid(false);
+        other.values[1] = 0.5;
+        assert_ne!(solve(&other, SolverChoice::Auto, None).report.method, SolverChoice::Multigrid);
     }
 
     #[test]
