@@ -371,11 +371,11 @@ pub fn preconditioned_conjugate_gradient_block(
 /// # Panics
 /// If `A` is not square or the vector lengths differ from its size (caller bugs).
 pub fn bicgstab(a: &CsrMatrix, b: &[f64], x0: Option<&[f64]>, params: &IterativeParams) -> IterativeSolution {
-    let (x, inv_diag, bn, max_iterations) = match start(a, b, x0, params) {
+    let (x, inv_diag, _, _) = match start(a, b, x0, params) {
         Ok(s) => s,
         Err(done) => return done,
     };
-    bicgstab_from(a, b, x, &Jacobi { inv_diag }, bn, max_iterations, params)
+    bicgstab_block_preconditioned(a, &[b], Some(&[&x]), &Jacobi { inv_diag }, params).pop().expect("one column")
 }
 
 /// [`bicgstab`] with any preconditioner `B ≈ A⁻¹` (right preconditioning: the iteration runs on
@@ -393,102 +393,170 @@ pub fn bicgstab_preconditioned(
     preconditioner: &dyn Preconditioner,
     params: &IterativeParams,
 ) -> IterativeSolution {
-    let n = a.rows();
-    assert!(a.cols == n && b.len() == n && x0.is_none_or(|x| x.len() == n), "dimensions");
-    let x = x0.map_or_else(|| vec![0.0; n], <[f64]>::to_vec);
-    let bn = norm(b);
-    if bn == 0.0 {
-        return finish(a, b, vec![0.0; n], 0, params.tolerance, None);
-    }
-    bicgstab_from(a, b, x, preconditioner, bn, params.max_iterations.unwrap_or((2 * n).max(100)), params)
+    let x0: Option<[&[f64]; 1]> = x0.map(|x| [x]);
+    bicgstab_block_preconditioned(a, &[b], x0.as_ref().map(|x| x.as_slice()), preconditioner, params)
+        .pop()
+        .expect("one column")
 }
 
-/// The BiCGSTAB iteration from `x` (`bn = ‖b‖ > 0`).
-fn bicgstab_from(
+/// [`bicgstab_preconditioned`] for several right-hand sides at once: one BiCGSTAB recurrence
+/// per column, run in lockstep so that the preconditioner and the matrix are applied to all
+/// unconverged columns in one pass ([`Preconditioner::apply_block`], [`CsrMatrix::mul_vecs`]).
+/// Each column gets exactly the iterates it would get alone; a column stops when it converges.
+/// For a memory-bound multigrid cycle and two coordinates this reads the matrices once per step
+/// instead of twice.
+///
+/// # Panics
+/// If `A` is not square or the vector lengths differ from its size (caller bugs).
+pub fn bicgstab_block_preconditioned(
     a: &CsrMatrix,
-    b: &[f64],
-    mut x: Vec<f64>,
+    rhs: &[&[f64]],
+    x0: Option<&[&[f64]]>,
     preconditioner: &dyn Preconditioner,
-    bn: f64,
-    max_iterations: usize,
     params: &IterativeParams,
-) -> IterativeSolution {
-    let n = x.len();
-    let mut r = residual(a, &x, b);
-    let mut r_hat = r.clone();
-    let (mut rho, mut alpha, mut omega) = (1.0f64, 1.0f64, 1.0f64);
-    let mut v = vec![0.0; n];
-    let mut p = vec![0.0; n];
-    let mut restarts = 0;
-    let mut it = 0;
-    while it < max_iterations {
-        if norm(&r) <= params.tolerance * bn {
-            // The recurrence says converged; the true residual decides. On nonnormal matrices
-            // the two drift apart: restart from the current iterate with its true residual.
-            let true_r = residual(a, &x, b);
-            if norm(&true_r) <= params.tolerance * bn || restarts == MAX_RESTARTS {
-                return finish(
-                    a,
-                    b,
-                    x,
-                    it,
-                    params.tolerance,
-                    Some("residual recurrence drifted from the true residual"),
-                );
+) -> Vec<IterativeSolution> {
+    struct Column {
+        x: Vec<f64>,
+        r: Vec<f64>,
+        r_hat: Vec<f64>,
+        p: Vec<f64>,
+        v: Vec<f64>,
+        p_hat: Vec<f64>,
+        s: Vec<f64>,
+        rho: f64,
+        alpha: f64,
+        omega: f64,
+        bn: f64,
+        restarts: usize,
+        /// Set when the column stops: its iterations and why (None: converged or b = 0).
+        done: Option<(usize, Option<&'static str>)>,
+    }
+    let n = a.rows();
+    assert!(a.cols == n && rhs.iter().all(|b| b.len() == n), "dimensions");
+    assert!(x0.is_none_or(|x| x.len() == rhs.len() && x.iter().all(|x| x.len() == n)), "dimensions");
+    let max_iterations = params.max_iterations.unwrap_or((2 * n).max(100));
+    let tolerance = params.tolerance;
+    let drifted = Some("residual recurrence drifted from the true residual");
+    let mut columns: Vec<Column> = rhs
+        .iter()
+        .enumerate()
+        .map(|(c, b)| {
+            let bn = norm(b);
+            let x = if bn == 0.0 { vec![0.0; n] } else { x0.map_or_else(|| vec![0.0; n], |x| x[c].to_vec()) };
+            let r = residual(a, &x, b);
+            Column {
+                x,
+                r_hat: r.clone(),
+                r,
+                p: vec![0.0; n],
+                v: vec![0.0; n],
+                p_hat: Vec::new(),
+                s: Vec::new(),
+                rho: 1.0,
+                alpha: 1.0,
+                omega: 1.0,
+                bn,
+                restarts: 0,
+                done: (bn == 0.0).then_some((0, None)),
             }
-            restarts += 1;
-            r = true_r;
-            r_hat.clone_from(&r);
-            (rho, alpha, omega) = (1.0, 1.0, 1.0);
-            v.fill(0.0);
-            p.fill(0.0);
-        }
-        let rho_next = dot(&r_hat, &r);
-        if rho_next == 0.0 || omega == 0.0 {
-            return finish(a, b, x, it, params.tolerance, Some("BiCGSTAB breakdown (rho or omega is 0)"));
-        }
-        let beta = (rho_next / rho) * (alpha / omega);
-        rho = rho_next;
-        p.par_iter_mut()
-            .zip(&r)
-            .zip(&v)
-            .with_min_len(DOT_CHUNK)
-            .for_each(|((pi, ri), vi)| *pi = ri + beta * (*pi - omega * vi));
-        let p_hat = preconditioner.apply(&p);
-        v = a.mul_vec(&p_hat);
-        let rv = dot(&r_hat, &v);
-        if rv == 0.0 || !rv.is_finite() {
-            return finish(a, b, x, it, params.tolerance, Some("BiCGSTAB breakdown (r̂·v is 0)"));
-        }
-        alpha = rho / rv;
-        let mut s = vec![0.0; n];
-        s.par_iter_mut().zip(&r).zip(&v).with_min_len(DOT_CHUNK).for_each(|((si, ri), vi)| *si = ri - alpha * vi);
-        it += 1;
-        if norm(&s) <= params.tolerance * bn {
-            axpy(alpha, &p_hat, &mut x);
-            r = residual(a, &x, b);
-            if norm(&r) <= params.tolerance * bn || restarts == MAX_RESTARTS {
-                return finish(
-                    a,
-                    b,
-                    x,
-                    it,
-                    params.tolerance,
-                    Some("residual recurrence drifted from the true residual"),
-                );
+        })
+        .collect();
+    for it in 0..max_iterations {
+        // The first half-step of every active column: convergence check, p.
+        for (c, col) in columns.iter_mut().enumerate().filter(|(_, c)| c.done.is_none()) {
+            if norm(&col.r) <= tolerance * col.bn {
+                // The recurrence says converged; the true residual decides. On nonnormal
+                // matrices the two drift apart: restart from the current iterate.
+                let true_r = residual(a, &col.x, rhs[c]);
+                if norm(&true_r) <= tolerance * col.bn || col.restarts == MAX_RESTARTS {
+                    col.done = Some((it, drifted));
+                    continue;
+                }
+                col.restarts += 1;
+                col.r = true_r;
+                col.r_hat.clone_from(&col.r);
+                (col.rho, col.alpha, col.omega) = (1.0, 1.0, 1.0);
+                col.v.fill(0.0);
+                col.p.fill(0.0);
             }
-            // Drifted: go on from x with the true residual (the check at the loop top restarts).
+            let rho_next = dot(&col.r_hat, &col.r);
+            if rho_next == 0.0 || col.omega == 0.0 {
+                col.done = Some((it, Some("BiCGSTAB breakdown (rho or omega is 0)")));
+                continue;
+            }
+            let beta = (rho_next / col.rho) * (col.alpha / col.omega);
+            col.rho = rho_next;
+            let omega = col.omega;
+            let Column { p, r, v, .. } = col;
+            p.par_iter_mut()
+                .zip(&*r)
+                .zip(&*v)
+                .with_min_len(DOT_CHUNK)
+                .for_each(|((pi, ri), vi)| *pi = ri + beta * (*pi - omega * vi));
+        }
+        let active: Vec<usize> = (0..columns.len()).filter(|&k| columns[k].done.is_none()).collect();
+        if active.is_empty() {
+            break;
+        }
+        let ps: Vec<&[f64]> = active.iter().map(|&k| columns[k].p.as_slice()).collect();
+        let p_hats = preconditioner.apply_block(&ps);
+        let vs = a.mul_vecs(&p_hats.iter().map(Vec::as_slice).collect::<Vec<_>>());
+        // The second half-step: s, and the columns that converge on it.
+        let mut second = Vec::with_capacity(active.len());
+        for ((&k, p_hat), v) in active.iter().zip(p_hats).zip(vs) {
+            let col = &mut columns[k];
+            col.v = v;
+            let rv = dot(&col.r_hat, &col.v);
+            if rv == 0.0 || !rv.is_finite() {
+                col.done = Some((it, Some("BiCGSTAB breakdown (r̂·v is 0)")));
+                continue;
+            }
+            col.alpha = col.rho / rv;
+            let alpha = col.alpha;
+            let mut s = vec![0.0; n];
+            s.par_iter_mut()
+                .zip(&col.r)
+                .zip(&col.v)
+                .with_min_len(DOT_CHUNK)
+                .for_each(|((si, ri), vi)| *si = ri - alpha * vi);
+            if norm(&s) <= tolerance * col.bn {
+                axpy(alpha, &p_hat, &mut col.x);
+                col.r = residual(a, &col.x, rhs[k]);
+                if norm(&col.r) <= tolerance * col.bn || col.restarts == MAX_RESTARTS {
+                    col.done = Some((it + 1, drifted));
+                }
+                // Else drifted: the check at the next step restarts from x.
+                continue;
+            }
+            col.p_hat = p_hat;
+            col.s = s;
+            second.push(k);
+        }
+        if second.is_empty() {
             continue;
         }
-        let s_hat = preconditioner.apply(&s);
-        let t = a.mul_vec(&s_hat);
-        let tt = dot(&t, &t);
-        omega = if tt == 0.0 { 0.0 } else { dot(&t, &s) / tt };
-        axpy(alpha, &p_hat, &mut x);
-        axpy(omega, &s_hat, &mut x);
-        r.par_iter_mut().zip(&s).zip(&t).with_min_len(DOT_CHUNK).for_each(|((ri, si), ti)| *ri = si - omega * ti);
+        let ss: Vec<&[f64]> = second.iter().map(|&k| columns[k].s.as_slice()).collect();
+        let s_hats = preconditioner.apply_block(&ss);
+        let ts = a.mul_vecs(&s_hats.iter().map(Vec::as_slice).collect::<Vec<_>>());
+        for ((&k, s_hat), t) in second.iter().zip(s_hats).zip(ts) {
+            let col = &mut columns[k];
+            let tt = dot(&t, &t);
+            col.omega = if tt == 0.0 { 0.0 } else { dot(&t, &col.s) / tt };
+            let (alpha, omega) = (col.alpha, col.omega);
+            axpy(alpha, &col.p_hat, &mut col.x);
+            axpy(omega, &s_hat, &mut col.x);
+            let Column { r, s, .. } = col;
+            r.par_iter_mut().zip(&*s).zip(&t).with_min_len(DOT_CHUNK).for_each(|((ri, si), ti)| *ri = si - omega * ti);
+        }
     }
-    finish(a, b, x, max_iterations, params.tolerance, Some("iteration limit"))
+    columns
+        .into_iter()
+        .zip(rhs)
+        .map(|(col, b)| {
+            let (iterations, breakdown) = col.done.unwrap_or((max_iterations, Some("iteration limit")));
+            finish(a, b, col.x, iterations, tolerance, breakdown)
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -617,6 +685,26 @@ mod tests {
                 for (u, v) in s.x.iter().zip(&single.x) {
                     assert!((u - v).abs() <= 1e-13 * (1.0 + v.abs()));
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn block_bicgstab_matches_column_by_column_bicgstab() {
+        let mut rng = Rng::new(44);
+        let a = system(&mut rng, 400, false);
+        let jacobi = Jacobi::new(&a).unwrap();
+        let rhs: Vec<Vec<f64>> = (0..3).map(|_| (0..400).map(|_| rng.range(-1.0, 1.0)).collect()).collect();
+        let mut with_zero = rhs.clone();
+        with_zero[1] = vec![0.0; 400];
+        let params = IterativeParams { tolerance: 1e-12, max_iterations: None };
+        for b in [&rhs, &with_zero] {
+            let refs: Vec<&[f64]> = b.iter().map(Vec::as_slice).collect();
+            let block = bicgstab_block_preconditioned(&a, &refs, None, &jacobi, &params);
+            for (c, s) in block.iter().enumerate() {
+                let single = bicgstab(&a, refs[c], None, &params);
+                assert!(s.converged && single.converged, "column {c}");
+                assert_eq!(s, &single, "column {c}");
             }
         }
     }

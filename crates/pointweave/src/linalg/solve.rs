@@ -43,8 +43,8 @@ use rayon::prelude::*;
 
 use super::direct::{CholeskySymbolic, DirectError, FillOrdering, LuFactor};
 use super::krylov::{
-    bicgstab, bicgstab_preconditioned, conjugate_gradient, norm, preconditioned_conjugate_gradient_block, residual,
-    IterativeParams,
+    bicgstab, bicgstab_block_preconditioned, conjugate_gradient, norm, preconditioned_conjugate_gradient_block,
+    residual, IterativeParams,
 };
 use super::multigrid::{MultigridHierarchy, MultigridParams, SmootherBounds};
 use super::CsrMatrix;
@@ -381,10 +381,7 @@ fn multigrid_solve(
     let solutions = if symmetric {
         preconditioned_conjugate_gradient_block(a, rhs, x0.as_deref(), &iterative, &cycle)
     } else {
-        rhs.iter()
-            .enumerate()
-            .map(|(c, b)| bicgstab_preconditioned(a, b, x0.as_ref().map(|x| x[c]), &cycle, &iterative))
-            .collect()
+        bicgstab_block_preconditioned(a, rhs, x0.as_deref(), &cycle, &iterative)
     };
     let mut xs = Vec::with_capacity(solutions.len());
     let mut iterations = Vec::with_capacity(solutions.len());
