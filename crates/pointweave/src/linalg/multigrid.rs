@@ -126,7 +126,7 @@ impl MultigridHierarchy {
         candidates: &[&[f64]],
         params: &MultigridParams,
     ) -> Self {
-        Self::build_from(b, m, candidates, params, true)
+        Self::build_from(b, m, candidates, params, true, false)
     }
 
     /// The hierarchy of one square matrix `A` with a positive diagonal, symmetric or not: the
@@ -157,10 +157,8 @@ impl MultigridHierarchy {
     /// If `a` is not square (a caller bug).
     pub fn build_single(a: &CsrMatrix, params: &MultigridParams) -> Self {
         assert_eq!(a.cols, a.rows(), "shapes");
-        let mut s = a.add_scaled(1.0, &a.transpose());
-        s.values.iter_mut().for_each(|v| *v *= 0.5);
         let symmetric = super::solve::asymmetric_row(a).is_none();
-        Self::build_from(a, &s, &[], params, symmetric)
+        Self::build_from(a, &symmetric_part(a), &[], params, symmetric, true)
     }
 
     fn build_from(
@@ -169,6 +167,7 @@ impl MultigridHierarchy {
         candidates: &[&[f64]],
         params: &MultigridParams,
         symmetric: bool,
+        single: bool,
     ) -> Self {
         assert!(b.rows() == m.rows() && b.cols == m.cols && m.cols == m.rows(), "shapes");
         assert!(candidates.len() <= 3 && candidates.iter().all(|c| c.len() == m.rows()), "candidates");
@@ -207,7 +206,9 @@ impl MultigridHierarchy {
             let p = if symmetric { smooth_prolongator(&cur_m, p0) } else { p0 };
             let pt = p.transpose();
             let next_b = pt.mul_mat(&cur_b.mul_mat(&p));
-            let next_m = pt.mul_mat(&cur_m.mul_mat(&p));
+            // For one matrix, `M` is the symmetric part of `B` on every level (`Pᵀ S P` is the
+            // symmetric part of `Pᵀ A P`): no second triple product.
+            let next_m = if single { symmetric_part(&next_b) } else { pt.mul_mat(&cur_m.mul_mat(&p)) };
             hierarchy.prolongators.push(p);
             hierarchy.restrictions.push(pt);
             hierarchy.coarse.push((next_b.clone(), next_m.clone()));
@@ -297,6 +298,13 @@ impl MultigridHierarchy {
         operators.shrink_to_fit();
         Some(Multigrid { hierarchy: self, fine, operators, smoothers, coarsest: dense })
     }
+}
+
+/// `(A + Aᵀ) / 2`.
+fn symmetric_part(a: &CsrMatrix) -> CsrMatrix {
+    let mut s = a.add_scaled(1.0, &a.transpose());
+    s.values.par_iter_mut().with_min_len(4096).for_each(|v| *v *= 0.5);
+    s
 }
 
 /// The upper end of the Chebyshev smoothers' interval.
@@ -655,6 +663,11 @@ fn tentative_prolongator(
     directions: usize,
 ) -> (CsrMatrix, Vec<[f64; 4]>, Vec<usize>) {
     let n = basis.len();
+    if directions == 0 && node_start.len() == n + 1 {
+        if let Some(fast) = constant_prolongator(aggregate, count, basis) {
+            return fast;
+        }
+    }
     // Unknowns per aggregate, in increasing order.
     let mut members: Vec<Vec<usize>> = vec![Vec::new(); count];
     for (node, &a) in aggregate.iter().enumerate() {
@@ -717,6 +730,40 @@ fn tentative_prolongator(
     let cols = next_basis.len();
     let p0 = CsrMatrix::from_rows(cols, entries).expect("columns are in range");
     (p0, next_basis, next_start)
+}
+
+/// [`tentative_prolongator`] for the constant candidate alone and one unknown per node, in
+/// linear time: unknown `i` of aggregate `I` gets `c_i / ‖c_I‖` in column `I` (`c` the coarse
+/// coefficients of the constant), and the coarse constant is `‖c_I‖`: the same matrix, bit for
+/// bit, as the general path. `None` (take the general path) if an aggregate's norm is zero.
+fn constant_prolongator(
+    aggregate: &[u32],
+    count: usize,
+    basis: &[[f64; 4]],
+) -> Option<(CsrMatrix, Vec<[f64; 4]>, Vec<usize>)> {
+    let n = basis.len();
+    let mut squares = vec![0.0; count];
+    for (i, &a) in aggregate.iter().enumerate() {
+        if a != UNSET {
+            squares[a as usize] += basis[i][0] * basis[i][0];
+        }
+    }
+    let norms: Vec<f64> = squares.iter().map(|s| s.sqrt()).collect();
+    if !norms.iter().all(|&v| v > 0.0 && v.is_finite()) {
+        return None;
+    }
+    let mut offsets = Vec::with_capacity(n + 1);
+    offsets.push(0);
+    let (mut indices, mut values) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for (i, &a) in aggregate.iter().enumerate() {
+        if a != UNSET {
+            indices.push(a);
+            values.push(basis[i][0] / norms[a as usize]);
+        }
+        offsets.push(indices.len());
+    }
+    let next_basis = norms.iter().map(|&v| [v, 0.0, 0.0, 0.0]).collect();
+    Some((CsrMatrix { cols: count, offsets, indices, values }, next_basis, (0..=count).collect()))
 }
 
 fn dot_small(a: &[f64], b: &[f64]) -> f64 {
@@ -1005,14 +1052,45 @@ mod tests {
     }
 
     #[test]
+    fn the_constant_prolongator_is_the_general_one_bit_for_bit() {
+        let l = grid_laplacian(25);
+        let (agg, count) = aggregate(&node_strength(&l, &(0..=625).collect::<Vec<_>>()), 0.1);
+        let basis: Vec<[f64; 4]> = (0..625).map(|i| [1.0 + (i % 5) as f64 * 0.25, 0.0, 0.0, 0.0]).collect();
+        let fast = constant_prolongator(&agg, count, &basis).expect("positive norms");
+        // The general path, forced by a node layout that is not one unknown per node… of the
+        // same numbers: one node per unknown but passed through the candidates code.
+        let n = basis.len();
+        let mut members: Vec<Vec<usize>> = vec![Vec::new(); count];
+        for (i, &a) in agg.iter().enumerate() {
+            if a != UNSET {
+                members[a as usize].push(i);
+            }
+        }
+        let mut rows: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
+        for (k, m) in members.iter().enumerate() {
+            let norm = m.iter().map(|&i| basis[i][0] * basis[i][0]).sum::<f64>().sqrt();
+            for &i in m {
+                rows[i].push((k as u32, basis[i][0] / norm));
+            }
+            assert_eq!(fast.1[k][0], norm);
+        }
+        assert_eq!(fast.0, CsrMatrix::from_rows(count, rows).unwrap());
+        assert_eq!(fast.2, (0..=count).collect::<Vec<_>>());
+    }
+
+    #[test]
     fn single_matrix_multigrid_of_a_symmetric_matrix_is_the_pair_hierarchy() {
         let l = grid_laplacian(30).add_scaled(1.0, &CsrMatrix::from_diagonal(&vec![1e-3; 900]));
         let params = MultigridParams { coarse_size: 40, ..Default::default() };
         let single = MultigridHierarchy::build_single(&l, &params);
         let pair = MultigridHierarchy::build(&l, &l, &params);
         assert!(single.symmetric);
-        assert_eq!(single.prolongators, pair.prolongators);
-        assert_eq!(single.sizes(), pair.sizes());
+        // The first level is the same matrix; below it the coarse M of the single hierarchy is
+        // the symmetric part of B_c rather than a second triple product (equal up to rounding,
+        // which may move an aggregate on a tie).
+        assert_eq!(single.prolongators[0], pair.prolongators[0]);
+        assert_eq!(single.coarse[0].0, pair.coarse[0].0);
+        assert!(single.levels() >= 3 && pair.levels() >= 3);
     }
 
     #[test]
