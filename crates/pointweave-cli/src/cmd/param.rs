@@ -70,9 +70,9 @@ pub enum SpacingArg {
 /// Linear solver choices.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum SolverArg {
-    /// Chosen from the matrix: multigrid-preconditioned Krylov for M-matrices of 50,000 unknowns
-    /// or more, else Cholesky for symmetric weights (tutte, reciprocal, cotangent) and LU
-    /// otherwise, iterative when the factors would not fit in memory (the default).
+    /// Chosen from the matrix: Cholesky for symmetric weights (tutte, reciprocal, cotangent);
+    /// for the others multigrid-preconditioned BiCGSTAB from 50,000 unknowns on, LU below;
+    /// iterative when the factors would not fit in memory (the default).
     Auto,
     /// Sparse Cholesky (symmetric weights only).
     Cholesky,

@@ -9,16 +9,20 @@
 //!    matrix then has its spectrum in `[1 − ρ, 1 + ρ]` with `ρ ≤ ½`, so CG converges in a few
 //!    dozen iterations whatever the size, faster than any factorization (the well-conditioned
 //!    systems of chapter 9 with small λ).
-//! 2. **An M-matrix of at least [`MULTIGRID_MIN_UNKNOWNS`] unknowns** (positive diagonal,
-//!    nonpositive off-diagonal entries, rows weakly diagonally dominant: every convex-combination
-//!    system of chapters 3, 6 and 7, symmetric or not): aggregation multigrid as the
-//!    preconditioner of block CG (symmetric) or BiCGSTAB
+//! 2. **A nonsymmetric M-matrix of at least [`MULTIGRID_MIN_UNKNOWNS`] unknowns** (positive
+//!    diagonal, nonpositive off-diagonal entries, rows weakly diagonally dominant: the mean value
+//!    and shape-preserving convex-combination systems of chapters 3, 6 and 7): aggregation
+//!    multigrid as the preconditioner of BiCGSTAB, all right-hand sides in lockstep
 //!    ([`super::multigrid::MultigridHierarchy::build_single`]). Its memory is a few times the
-//!    matrix's and its iterations do not grow much with the size, where a factor's memory and
-//!    time grow like `n log n` and `n^1.5` (on the 1M-point disc with four holes: 7.2 s and
-//!    1.6 GB peak for the whole run's solve, against 20.8 s and 4.9 GB with LU). A multigrid
-//!    solve that fails (a coarse level without a usable factor, or no convergence) falls back
-//!    to rules 3 and 4 and says so in the reason.
+//!    matrix's and its iterations grow slowly with the size, where an LU's memory and time grow
+//!    like `n log n` and `n^1.5` (on the 1M-point disc with four holes: 5.7 s and 1.6 GB peak
+//!    for the run, against 20.3 s and 4.9 GB with LU; `meshless_solvers` bench: 0.41 s against
+//!    0.64 s at 50k, 13.2 s against 27.5 s at 1M in a scanner's random numbering). A multigrid
+//!    solve that fails (a coarse level without a usable factor, or no convergence within 400
+//!    iterations) falls back to rules 3 and 4 and says so in the reason. Symmetric M-matrices
+//!    keep the Cholesky factor: on the same 1M pattern it took 9.9 s against multigrid-CG's
+//!    14.1 s (the smoothed prolongators' Galerkin products dominate in a random numbering);
+//!    [`SolverChoice::Multigrid`] can be asked for.
 //! 3. **Symmetric with a positive diagonal** (uniform, reciprocal and cotangent weights on a
 //!    symmetric stencil, before row normalization; normal equations): sparse Cholesky with an
 //!    AMD ordering, if its factor (known exactly from the symbolic analysis, before any numeric
@@ -510,12 +514,9 @@ pub fn solve_sparse(
                 report.reason =
                     format!("symmetric and strongly diagonally dominant (off-diagonal/diagonal ≤ {rho:.3})");
             }
-            _ if n >= MULTIGRID_MIN_UNKNOWNS && is_weakly_dominant_m_matrix(a) => {
+            (Some(_), _) if n >= MULTIGRID_MIN_UNKNOWNS && is_weakly_dominant_m_matrix(a) => {
                 choice = SolverChoice::Multigrid;
-                report.reason = format!(
-                    "{} M-matrix of {n} ≥ {MULTIGRID_MIN_UNKNOWNS} unknowns",
-                    if asymmetric.is_some() { "nonsymmetric" } else { "symmetric" }
-                );
+                report.reason = format!("nonsymmetric M-matrix of {n} ≥ {MULTIGRID_MIN_UNKNOWNS} unknowns");
             }
             _ => {
                 let direct = direct_choice(a, asymmetric.is_some(), params, budget)?;
@@ -701,9 +702,15 @@ mod tests {
             CsrMatrix::from_rows(n, rows.collect::<Vec<_>>()).unwrap()
         };
         for (a, symmetric) in [(grid(false), true), (grid(true), false)] {
-            let s = solve(&a, SolverChoice::Auto, None);
+            // Auto takes multigrid for the nonsymmetric one only (module docs, rule 2).
+            let choice = if symmetric { SolverChoice::Multigrid } else { SolverChoice::Auto };
+            let s = solve(&a, choice, None);
             assert_eq!(s.report.method, SolverChoice::Multigrid, "{}", s.report.reason);
-            assert!(s.report.reason.contains(if symmetric { "symmetric M-matrix" } else { "nonsymmetric" }));
+            if !symmetric {
+                assert!(s.report.reason.contains("nonsymmetric M-matrix"), "{}", s.report.reason);
+            } else {
+                assert_eq!(solve(&a, SolverChoice::Auto, None).report.method, SolverChoice::Cholesky);
+            }
             assert!(s.report.iterations.iter().all(|&i| i <= 40), "symmetric {symmetric}: {:?}", s.report.iterations);
             let lu = solve(&a, SolverChoice::Lu, None);
             for (x, y) in lu.x.iter().zip(&s.x) {
@@ -714,7 +721,7 @@ mod tests {
             }
         }
         // Not an M-matrix (a positive off-diagonal entry): the direct path.
-        let mut other = grid(false);
+        let mut other = grid(true);
         other.values[1] = 0.5;
         assert_ne!(solve(&other, SolverChoice::Auto, None).report.method, SolverChoice::Multigrid);
     }

@@ -22,13 +22,15 @@
 //!    reciprocal weights on its `k` nearest neighbours, still a convex combination
 //!    ([`Triangulation::fallback_points`]).
 //! 5. **Solve** (§6.3–§6.5): interior points first, boundary columns moved to the right-hand
-//!    side (`param::convex_combination_map_from_rows`), then `linalg::solve_sparse`: a
-//!    fill-reducing ordering (COLAMD) and one sparse LU serving both coordinates — every weight
-//!    kind here gives a nonsymmetric matrix, since Delaunay and kNN stencils are not symmetric —
-//!    or BiCGSTAB when the factor would exceed the memory budget. The report names the solver,
-//!    why it was chosen, the residuals and the times (the factor's nonzeros for a Cholesky
-//!    factor only: faer does not report an LU factor's). At a million points the LU is two thirds
-//!    of the run and most of its memory (benches/README.md).
+//!    side (`param::convex_combination_map_from_rows`), then `linalg::solve_sparse`. Every
+//!    weight kind here gives a nonsymmetric M-matrix (Delaunay and kNN stencils are not
+//!    symmetric). Below 50,000 unknowns: a fill-reducing ordering (COLAMD) and one sparse LU
+//!    serving both coordinates, as in the thesis. From 50,000 on: aggregation multigrid as the
+//!    preconditioner of BiCGSTAB, both coordinates in lockstep, to a relative residual of
+//!    1e-12 (at a million points the LU took two thirds of the run and 2.5 GB; the multigrid
+//!    solve is 3.6 times faster in a third of the memory and gives the same triangles;
+//!    benches/README.md). The report names the solver, why it was chosen, the iterations, the
+//!    residuals and the times.
 //! 6. **Triangulation**: the 2D Delaunay triangulation of all parameter points
 //!    (`reconstruct::planar`), whose connectivity is the 3D mesh. It is planar by construction,
 //!    so the mesh is a disc whatever the parameterization; a poor parameterization shows as long
