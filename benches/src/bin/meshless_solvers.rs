@@ -15,10 +15,11 @@
 //! `param::convex_combination_map_from_rows` (interior unknowns first, boundary columns to the
 //! right-hand side, one factor for both coordinates):
 //!
-//! * mean value: sparse LU with COLAMD (the default), Jacobi-BiCGSTAB (GoTools' choice);
+//! * mean value: sparse LU with COLAMD (the default below 50k unknowns), Jacobi-BiCGSTAB
+//!   (GoTools' choice), aggregation multigrid with BiCGSTAB (the default from 50k on);
 //! * uniform, symmetric: Cholesky with AMD, Cholesky in the input numbering (`--natural-max`
 //!   bounds the size where that is tried: its fill grows like n² for a random numbering), Jacobi
-//!   CG, and LU with COLAMD on the same matrix.
+//!   CG, LU with COLAMD on the same matrix, and smoothed-aggregation multigrid with CG.
 //!
 //! Iterative solves run to a relative residual of 1e-10; each result is compared with the
 //! direct one of its system (largest coordinate difference). Prints one JSON object per line and
