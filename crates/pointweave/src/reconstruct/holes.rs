@@ -48,9 +48,9 @@
 use std::time::Instant;
 
 use crate::linalg::{solve_sparse, CsrMatrix, SolverParams};
-use crate::param::convex_combination_map_from_rows;
+use crate::param::convex_combination_map_from_rows_in_order;
 use crate::progress::Progress;
-use crate::spatial::SpatialIndex;
+use crate::spatial::{morton, SpatialIndex};
 use crate::surface::SurfaceSample;
 use crate::types::{Point3, TriMesh, Vector3};
 
@@ -242,7 +242,15 @@ fn attempt(
     lap("weights", &mut stage_seconds);
     // The solve reports no counts: a named stage (a spinner in the CLI) shows that it runs.
     progress.start("parameterization solve", 0);
-    let map = convex_combination_map_from_rows(&rows, &outer_loop, &positions, &params.meshless.solver);
+    // Unknowns in Morton order, as in the meshless pipeline.
+    let order = morton::order(&aug_points);
+    let map = convex_combination_map_from_rows_in_order(
+        &rows,
+        &outer_loop,
+        &positions,
+        &params.meshless.solver,
+        Some(&order),
+    );
     progress.finish();
     let map = map?;
     lap("solve", &mut stage_seconds);

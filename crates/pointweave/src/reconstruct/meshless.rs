@@ -53,10 +53,13 @@ use crate::laplacian::{stencil_weights, WeightKind};
 use crate::linalg::{CsrMatrix, SolverParams, SolverReport};
 use crate::mesh::{topology_report, MeshError, TopologyReport};
 use crate::normals::NormalsError;
-use crate::param::{border_positions, convex_combination_map_from_rows, BorderError, BorderShape, ParamError, Spacing};
+use crate::param::{
+    border_positions, convex_combination_map_from_rows_in_order, BorderError, BorderShape, ParamError, Spacing,
+};
 use crate::progress::Progress;
 use crate::reconstruct::flips::flip_to_normals;
 use crate::reconstruct::planar::{delaunay_2d, PlanarError};
+use crate::spatial::morton;
 use crate::surface::SurfaceSample;
 use crate::types::{Point3, TriMesh, Vector3};
 
@@ -272,7 +275,10 @@ pub fn meshless(
     lap("weights", &mut stage_seconds);
     // The solve reports no counts: a named stage (a spinner in the CLI) shows that it runs.
     progress.start("parameterization solve", 0);
-    let map = convex_combination_map_from_rows(&rows, &outer_loop, &positions, &params.solver);
+    // Unknowns in Morton order (`convex_combination_map_from_rows_in_order`): cache locality
+    // for the iterative solve of large clouds whatever the input's numbering.
+    let order = morton::order(points);
+    let map = convex_combination_map_from_rows_in_order(&rows, &outer_loop, &positions, &params.solver, Some(&order));
     progress.finish();
     let map = map?;
     lap("solve", &mut stage_seconds);
