@@ -16,6 +16,21 @@ use pointweave_testkit::shapes::{self, height_field};
 /// Largest vertical distance between the mesh and the height field: sampled on every triangle
 /// (mesh → surface) and at the vertices (surface points of the sample, which are the vertices: 0).
 /// For a mesh over the graph of `f` the vertical distance bounds the true distance from above.
+/// The triangles as sorted vertex triples, sorted: equal for the same triangulation whatever the
+/// order and orientation of its faces.
+fn canonical(triangles: &[[u32; 3]]) -> Vec<[u32; 3]> {
+    let mut s: Vec<[u32; 3]> = triangles
+        .iter()
+        .map(|t| {
+            let mut t = *t;
+            t.sort_unstable();
+            t
+        })
+        .collect();
+    s.sort_unstable();
+    s
+}
+
 fn max_vertical_deviation(r: &MeshlessResult) -> f64 {
     let v = &r.triangulation.mesh.vertices;
     let mut worst = 0.0f64;
@@ -121,19 +136,7 @@ fn planar_cloud_with_its_own_border_is_reproduced() {
     // border, which is the hull of the points for this convex disc).
     let xy: Vec<[f64; 2]> = flat.iter().map(|p| [p.x, p.y]).collect();
     let reference = delaunay_2d(&xy).unwrap();
-    let canon = |ts: &[[u32; 3]]| {
-        let mut s: Vec<[u32; 3]> = ts
-            .iter()
-            .map(|t| {
-                let mut t = *t;
-                t.sort_unstable();
-                t
-            })
-            .collect();
-        s.sort_unstable();
-        s
-    };
-    assert_eq!(canon(&r.triangulation.mesh.triangles), canon(&reference.triangles));
+    assert_eq!(canonical(&r.triangulation.mesh.triangles), canonical(&reference.triangles));
 }
 
 #[test]
@@ -179,19 +182,11 @@ fn multigrid_and_direct_solves_give_the_same_map_and_triangulation() {
             .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
             .fold(0.0f64, f64::max);
         assert!(worst < 1e-9, "n {n}: multigrid differs from LU by {worst}");
-        let canon = |t: &[[u32; 3]]| {
-            let mut s: Vec<[u32; 3]> = t
-                .iter()
-                .map(|t| {
-                    let mut t = *t;
-                    t.sort_unstable();
-                    t
-                })
-                .collect();
-            s.sort_unstable();
-            s
-        };
-        assert_eq!(canon(&mg.triangulation.mesh.triangles), canon(&direct.triangulation.mesh.triangles), "n {n}");
+        assert_eq!(
+            canonical(&mg.triangulation.mesh.triangles),
+            canonical(&direct.triangulation.mesh.triangles),
+            "n {n}"
+        );
     }
 }
 

@@ -831,6 +831,19 @@ impl DenseFactor {
     }
 }
 
+/// The square `a` as a dense row-major array (the coarsest level's factors start from it).
+fn dense_row_major(a: &CsrMatrix) -> Vec<f64> {
+    let n = a.rows();
+    let mut d = vec![0.0; n * n];
+    for i in 0..n {
+        let (cols, vals) = a.row(i);
+        for (&j, &v) in cols.iter().zip(vals) {
+            d[i * n + j as usize] = v;
+        }
+    }
+    d
+}
+
 /// Dense LU with partial pivoting (row-major `L\U` in place, `perm[k]` the original row of
 /// pivot row `k`).
 #[derive(Clone, Debug)]
@@ -844,13 +857,7 @@ impl DenseLu {
     /// `None` for a zero or non-finite pivot (numerically singular).
     fn factor(a: &CsrMatrix) -> Option<Self> {
         let n = a.rows();
-        let mut lu = vec![0.0; n * n];
-        for i in 0..n {
-            let (cols, vals) = a.row(i);
-            for (&j, &v) in cols.iter().zip(vals) {
-                lu[i * n + j as usize] = v;
-            }
-        }
+        let mut lu = dense_row_major(a);
         let mut perm: Vec<usize> = (0..n).collect();
         for k in 0..n {
             let p = (k..n).max_by(|&x, &y| lu[x * n + k].abs().total_cmp(&lu[y * n + k].abs())).expect("k < n");
@@ -905,13 +912,7 @@ impl DenseCholesky {
     /// `None` for a pivot that is not positive (not numerically positive definite).
     fn factor(a: &CsrMatrix) -> Option<Self> {
         let n = a.rows();
-        let mut l = vec![0.0; n * n];
-        for i in 0..n {
-            let (cols, vals) = a.row(i);
-            for (&j, &v) in cols.iter().zip(vals) {
-                l[i * n + j as usize] = v;
-            }
-        }
+        let mut l = dense_row_major(a);
         for j in 0..n {
             let mut d = l[j * n + j];
             for k in 0..j {
