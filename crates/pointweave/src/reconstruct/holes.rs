@@ -47,6 +47,8 @@
 
 use std::time::Instant;
 
+use rayon::prelude::*;
+
 use crate::linalg::{solve_sparse, CsrMatrix, SolverParams};
 use crate::param::convex_combination_map_from_rows_in_order;
 use crate::progress::Progress;
@@ -263,7 +265,11 @@ fn attempt(
         .collect();
     let rim_points_added = hole_loops.iter().map(Vec::len).sum::<usize>() - before;
     let mut uv = map.uv;
-    let mut points_moved_out = 0;
+    // Real points the map put inside a laid-out hole loop are found by a point-in-polygon test
+    // first and moved out before the first triangulation: on the 1M-point disc with four holes
+    // two such points made the (1.8 s) triangulation run twice. The loop below still checks the
+    // triangulation itself and redoes it if a point is cut off after all.
+    let mut points_moved_out = move_out_of_holes(&mut uv, n, &hole_loops, &laid_out);
     let planar = loop {
         let constraints: Vec<&[u32]> = laid_out.iter().map(|&h| hole_loops[h].as_slice()).collect();
         let planar = constrained_2d(&uv, &constraints)?;
@@ -350,6 +356,47 @@ fn attempt(
 }
 
 /// Whether `q` lies inside the closed polygon `poly` (crossing rule).
+/// Moves every real point (index `< n`) that lies inside a laid-out hole loop it is not on out
+/// across the loop's nearest edge ([`pushed_out`]), in increasing index order, the first such
+/// loop for each, as the triangulation check does; repeated while a moved point lands inside
+/// another loop (at most four rounds). Returns the number of moves.
+fn move_out_of_holes(uv: &mut [[f64; 2]], n: usize, hole_loops: &[Vec<u32>], laid_out: &[usize]) -> usize {
+    let mut moved = 0;
+    for _ in 0..4 {
+        let polys: Vec<(usize, Vec<[f64; 2]>, [f64; 4])> = laid_out
+            .iter()
+            .map(|&h| {
+                let poly: Vec<[f64; 2]> = hole_loops[h].iter().map(|&i| uv[i as usize]).collect();
+                let bbox =
+                    poly.iter().fold([f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY], |b, q| {
+                        [b[0].min(q[0]), b[1].min(q[1]), b[2].max(q[0]), b[3].max(q[1])]
+                    });
+                (h, poly, bbox)
+            })
+            .collect();
+        let within = |q: [f64; 2], b: &[f64; 4]| q[0] >= b[0] && q[0] <= b[2] && q[1] >= b[1] && q[1] <= b[3];
+        let found: Vec<(usize, usize)> = (0..n)
+            .into_par_iter()
+            .with_min_len(4096)
+            .filter_map(|p| {
+                let q = uv[p];
+                polys
+                    .iter()
+                    .position(|(h, poly, b)| within(q, b) && !hole_loops[*h].contains(&(p as u32)) && inside(poly, q))
+                    .map(|k| (p, k))
+            })
+            .collect();
+        if found.is_empty() {
+            break;
+        }
+        for (p, k) in found {
+            uv[p] = pushed_out(&polys[k].1, uv[p]);
+            moved += 1;
+        }
+    }
+    moved
+}
+
 fn inside(poly: &[[f64; 2]], q: [f64; 2]) -> bool {
     let m = poly.len();
     let mut c = false;
@@ -583,4 +630,44 @@ fn harmonic(
         .collect();
     let refs: Vec<&[f64]> = rhs.iter().map(|r| r.as_slice()).collect();
     solve_sparse(&a, &refs, None, solver).ok().map(|s| s.x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn points_inside_hole_loops_are_moved_out_and_the_loops_stay() {
+        // Two square holes (loops 0..4 and 4..8), real points 8.. : two inside the first, one
+        // inside the second, one outside both; point 11 lies in hole 1, which is not laid out.
+        let mut uv = vec![
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [1.0, 1.0],
+            [0.0, 1.0],
+            [3.0, 0.0],
+            [4.0, 0.0],
+            [4.0, 1.0],
+            [3.0, 1.0],
+            [0.5, 0.4],
+            [0.2, 0.9],
+            [5.0, 5.0],
+            [3.5, 0.5],
+        ];
+        let loops = vec![vec![0, 1, 2, 3], vec![4, 5, 6, 7]];
+        let before = uv.clone();
+        let square = |h: usize, uv: &[[f64; 2]]| loops[h].iter().map(|&i| uv[i as usize]).collect::<Vec<_>>();
+        let moved = move_out_of_holes(&mut uv, 12, &loops, &[0]);
+        assert_eq!(moved, 2);
+        assert!(!inside(&square(0, &uv), uv[8]) && !inside(&square(0, &uv), uv[9]));
+        assert_eq!(uv[..8], before[..8], "loop points stay");
+        assert_eq!(uv[10], before[10]);
+        assert_eq!(uv[11], before[11], "hole 1 is not laid out");
+        // Point 9 is nearest the top edge: it crosses it and keeps its x.
+        assert!(uv[9][1] > 1.0 && (uv[9][0] - 0.2).abs() < 1e-12, "{:?}", uv[9]);
+        // Both holes laid out: the point in hole 1 moves too; nothing is left inside.
+        let mut all = before.clone();
+        assert_eq!(move_out_of_holes(&mut all, 12, &loops, &[0, 1]), 3);
+        assert_eq!(move_out_of_holes(&mut all, 12, &loops, &[0, 1]), 0);
+    }
 }
