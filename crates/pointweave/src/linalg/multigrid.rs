@@ -957,7 +957,7 @@ impl DenseCholesky {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::linalg::krylov::{conjugate_gradient_block, preconditioned_conjugate_gradient_block};
     use crate::linalg::IterativeParams;
@@ -989,11 +989,13 @@ mod tests {
         (CsrMatrix::from_diagonal(&weights), gram)
     }
 
-    /// A nonsymmetric convex-combination system on the interior of an `(m + 2)²` grid: each
-    /// point's four directed weights drawn in [0.5, 2) (so `w_ij ≠ w_ji`), rows unnormalized
-    /// (diagonal = the weight sum), the border's columns moved out (rows next to it strictly
-    /// dominant): the kind of M-matrix the meshless parameterization solves.
-    fn convex_system(m: usize, seed: u64) -> CsrMatrix {
+    /// A convex-combination system on the interior of an `(m + 2)²` grid: each point's four
+    /// directed weights drawn in `[lo, hi)` (so `w_ij ≠ w_ji` unless `lo == hi`), rows
+    /// unnormalized (diagonal = the weight sum), the border's columns moved out (rows next to it
+    /// strictly dominant): the kind of M-matrix the meshless parameterization solves. With
+    /// `lo == hi == 1` it is the symmetric 5-point Dirichlet Laplacian. Shared with the tests of
+    /// `solve`.
+    pub(crate) fn convex_system(m: usize, seed: u64, lo: f64, hi: f64) -> CsrMatrix {
         let mut rng = pointweave_testkit::Rng::new(seed);
         let id = |x: usize, y: usize| (y * m + x) as u32;
         let rows: Vec<Vec<(u32, f64)>> = (0..m * m)
@@ -1002,7 +1004,7 @@ mod tests {
                 let mut row = Vec::new();
                 let mut sum = 0.0;
                 for (dx, dy) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)] {
-                    let w = rng.range(0.5, 2.0);
+                    let w = if lo == hi { lo } else { rng.range(lo, hi) };
                     sum += w;
                     let (nx, ny) = (x as i64 + dx, y as i64 + dy);
                     if nx >= 0 && ny >= 0 && (nx as usize) < m && (ny as usize) < m {
@@ -1017,10 +1019,28 @@ mod tests {
     }
 
     #[test]
+    fn dense_lu_solves_a_nonsymmetric_system_that_needs_pivoting() {
+        // A zero in the first pivot position forces a row swap.
+        let a = CsrMatrix::from_rows(
+            3,
+            vec![vec![(1, 2.0), (2, 1.0)], vec![(0, 3.0), (1, -1.0), (2, 4.0)], vec![(0, 1.0), (1, 5.0), (2, -2.0)]],
+        )
+        .unwrap();
+        let lu = DenseLu::factor(&a).expect("nonsingular");
+        let b = [1.0, -2.0, 3.5];
+        let x = lu.solve(&b);
+        for (ax, bi) in a.mul_vec(&x).iter().zip(&b) {
+            assert!((ax - bi).abs() <= 1e-13, "{ax} vs {bi}");
+        }
+        let singular = CsrMatrix::from_rows(2, vec![vec![(0, 1.0), (1, 2.0)], vec![(0, 2.0), (1, 4.0)]]).unwrap();
+        assert!(DenseLu::factor(&singular).is_none());
+    }
+
+    #[test]
     fn single_matrix_multigrid_solves_a_nonsymmetric_convex_combination_system_in_few_iterations() {
         use crate::linalg::krylov::{bicgstab, bicgstab_preconditioned};
         for (m, seed) in [(40usize, 1u64), (120, 2)] {
-            let a = convex_system(m, seed);
+            let a = convex_system(m, seed, 0.5, 2.0);
             let n = a.rows();
             let h = MultigridHierarchy::build_single(&a, &MultigridParams { coarse_size: 50, ..Default::default() });
             assert!(!h.symmetric && h.levels() >= 3, "levels {}", h.levels());

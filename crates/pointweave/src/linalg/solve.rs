@@ -259,7 +259,6 @@ fn jacobi_ratio(a: &CsrMatrix) -> Option<f64> {
     Some(worst)
 }
 
-/// `direct` when `bytes` fit in `budget`, else `fallback`, with the reason.
 /// Whether `a` is an M-matrix of the convex-combination kind: every diagonal entry positive and
 /// finite, every off-diagonal entry nonpositive, and every row weakly diagonally dominant
 /// (off-diagonal magnitudes summing to at most the diagonal, up to round-off).
@@ -280,6 +279,7 @@ fn is_weakly_dominant_m_matrix(a: &CsrMatrix) -> bool {
     })
 }
 
+/// `direct` when `bytes` fit in `budget`, else `fallback`, with the reason.
 fn by_budget(
     what: &str,
     bytes: usize,
@@ -322,8 +322,8 @@ fn residuals(a: &CsrMatrix, x: &[Vec<f64>], rhs: &[&[f64]]) -> (f64, f64) {
     })
 }
 
-/// Fewest unknowns for which the automatic choice takes [`SolverChoice::Multigrid`] for an
-/// M-matrix. Measured on the meshless systems of the disc height field (`meshless_solvers`
+/// Fewest unknowns for which the automatic choice takes [`SolverChoice::Multigrid`] for a
+/// nonsymmetric M-matrix. Measured on the meshless systems of the disc height field (`meshless_solvers`
 /// bench, benches/README.md): below this a sparse LU or Cholesky is as fast and exact.
 pub const MULTIGRID_MIN_UNKNOWNS: usize = 50_000;
 
@@ -360,8 +360,8 @@ impl std::fmt::Display for MultigridFailure {
 }
 
 /// Aggregation multigrid (`MultigridHierarchy::build_single`) as the preconditioner of block CG
-/// (symmetric) or of BiCGSTAB per column: the solutions, the iterations per column and the
-/// set-up time.
+/// (symmetric) or of BiCGSTAB with all columns in lockstep: the solutions, the iterations per
+/// column and the set-up time.
 fn multigrid_solve(
     a: &CsrMatrix,
     rhs: &[&[f64]],
@@ -404,7 +404,7 @@ fn multigrid_solve(
 }
 
 /// The automatic choice among the direct solvers and their low-memory Krylov fallbacks (module
-/// docs, rules 2 and 3): the method, the reason, the Cholesky factor's size and its symbolic
+/// docs, rules 3 and 4): the method, the reason, the Cholesky factor's size and its symbolic
 /// analysis when that is the choice.
 fn direct_choice(
     a: &CsrMatrix,
@@ -680,26 +680,10 @@ mod tests {
         // nonsymmetric one a convex-combination system on it: each directed edge's weight drawn
         // in [0.6, 1.4), the diagonal their sum (condition numbers about 2·10⁴).
         let m = 230usize;
-        let n = m * m;
-        assert!(n >= MULTIGRID_MIN_UNKNOWNS);
+        assert!(m * m >= MULTIGRID_MIN_UNKNOWNS);
         let grid = |random: bool| {
-            let mut rng = pointweave_testkit::Rng::new(17);
-            let rows = (0..n).map(|i| {
-                let (x, y) = (i % m, i / m);
-                let mut r = Vec::new();
-                let mut sum = 0.0;
-                for (dx, dy) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)] {
-                    let w = if random { rng.range(0.6, 1.4) } else { 1.0 };
-                    sum += w;
-                    let (nx, ny) = (x as i64 + dx, y as i64 + dy);
-                    if nx >= 0 && ny >= 0 && (nx as usize) < m && (ny as usize) < m {
-                        r.push(((ny as usize * m + nx as usize) as u32, -w));
-                    }
-                }
-                r.push((i as u32, sum));
-                r
-            });
-            CsrMatrix::from_rows(n, rows.collect::<Vec<_>>()).unwrap()
+            let (lo, hi) = if random { (0.6, 1.4) } else { (1.0, 1.0) };
+            crate::linalg::multigrid::tests::convex_system(m, 17, lo, hi)
         };
         for (a, symmetric) in [(grid(false), true), (grid(true), false)] {
             // Auto takes multigrid for the nonsymmetric one only (module docs, rule 2).
@@ -724,6 +708,20 @@ mod tests {
         let mut other = grid(true);
         other.values[1] = 0.5;
         assert_ne!(solve(&other, SolverChoice::Auto, None).report.method, SolverChoice::Multigrid);
+        // A multigrid solve that does not converge (one iteration allowed) falls back to LU and
+        // says why; asked for explicitly, it is an error instead.
+        let a = grid(true);
+        let b: Vec<f64> = (0..a.rows()).map(|i| ((i % 7) as f64) - 3.0).collect();
+        let one = IterativeParams { tolerance: 1e-10, max_iterations: Some(1) };
+        let auto = SolverParams { iterative: one, ..Default::default() };
+        let s = solve_sparse(&a, &[&b], None, &auto).unwrap();
+        assert_eq!(s.report.method, SolverChoice::Lu, "{}", s.report.reason);
+        assert!(s.report.reason.starts_with("multigrid failed"), "{}", s.report.reason);
+        let forced = SolverParams { choice: SolverChoice::Multigrid, ..auto };
+        assert!(matches!(
+            solve_sparse(&a, &[&b], None, &forced),
+            Err(SolveError::NotConverged { method: "multigrid", iterations: 1, .. })
+        ));
     }
 
     #[test]
