@@ -132,6 +132,124 @@ impl SurfaceSample {
         })
     }
 
+    /// The sample of these points followed by `extra_points` with their `extra_normals` (the
+    /// virtual points of `reconstruct::holes`), equal to building it from scratch with the normals
+    /// and frames of `self` kept for the first points, but much cheaper when the extra points are
+    /// few: a point's `k` nearest neighbours (sorted by distance, then index) change only when an
+    /// extra point lies within its `k`-th neighbour distance, since the extra points come after
+    /// all others; only those points and the extra ones are queried again. Likewise, if the local
+    /// Delaunay neighbourhoods of `self` were built, the new sample starts with them and refits
+    /// only the fans whose neighbours changed (a fan depends on the point, its neighbours and its
+    /// frame only). Extra normals are normalized and get [`Vector3::any_orthonormal_pair`]
+    /// frames, as given normals do in [`SurfaceSample::build`].
+    ///
+    /// # Errors
+    /// [`NormalsError::NonFinite`] for a non-finite extra point or normal (named by its index in
+    /// the extended sample); [`NormalsError::NormalsMismatch`] when the two extra slices differ in
+    /// length.
+    pub fn extended(
+        &self,
+        extra_points: &[Point3],
+        extra_normals: &[Vector3],
+        progress: &dyn Progress,
+    ) -> Result<Self, NormalsError> {
+        use rayon::prelude::*;
+        let start = Instant::now();
+        let n = self.points().len();
+        if extra_points.len() != extra_normals.len() {
+            return Err(NormalsError::NormalsMismatch { points: extra_points.len(), normals: extra_normals.len() });
+        }
+        if let Some(e) = (0..extra_points.len()).find(|&e| {
+            !extra_points[e].is_finite() || !(extra_normals[e].is_finite() && extra_normals[e].length_squared() > 0.0)
+        }) {
+            return Err(NormalsError::NonFinite { point: n + e });
+        }
+        let mut all = self.points().to_vec();
+        all.extend_from_slice(extra_points);
+        let total = all.len();
+        let tree = KdTree::new(&all)?;
+        let k = self.k;
+        // The first points whose neighbourhood an extra point enters (a slightly larger limit than
+        // the k-th distance: the stored distances are rounded square roots).
+        let requery: Vec<u32> = if extra_points.is_empty() {
+            Vec::new()
+        } else {
+            let extra_tree = KdTree::new(extra_points)?;
+            (0..n as u32)
+                .into_par_iter()
+                .with_min_len(4096)
+                .map_init(Vec::new, |found, i| {
+                    let reach = self.neighbourhoods.distances_of(i as usize).last().copied().unwrap_or(f64::INFINITY);
+                    extra_tree.knn(all[i as usize], 1, reach * (1.0 + 1e-9), None, found);
+                    (!found.is_empty()).then_some(i)
+                })
+                .flatten()
+                .collect()
+        };
+        let queried: Vec<u32> = requery.iter().copied().chain(n as u32..total as u32).collect();
+        progress.start("neighbourhoods", queried.len() as u64);
+        let fresh: Vec<Vec<crate::spatial::Neighbour>> = queried
+            .par_iter()
+            .with_min_len(256)
+            .map_init(Vec::new, |found, &i| {
+                tree.knn(all[i as usize], k, f64::INFINITY, Some(i), found);
+                found.clone()
+            })
+            .collect();
+        progress.finish();
+        // Row of each point: its old neighbours or its entry in `fresh`.
+        let mut slot = vec![u32::MAX; total];
+        for (q, &i) in queried.iter().enumerate() {
+            slot[i as usize] = q as u32;
+        }
+        let mut neighbourhoods = Neighbourhoods { offsets: Vec::with_capacity(total + 1), ..Default::default() };
+        neighbourhoods.offsets.push(0);
+        for (i, &s) in slot.iter().enumerate() {
+            if s == u32::MAX {
+                neighbourhoods.indices.extend_from_slice(self.neighbourhoods.of(i));
+                neighbourhoods.distances.extend_from_slice(self.neighbourhoods.distances_of(i));
+            } else {
+                let row = &fresh[s as usize];
+                neighbourhoods.indices.extend(row.iter().map(|e| e.index));
+                neighbourhoods.distances.extend(row.iter().map(|e| e.distance_squared.sqrt()));
+            }
+            neighbourhoods.offsets.push(neighbourhoods.indices.len());
+        }
+        let mut normals = self.normals.clone();
+        let mut frames = self.frames.clone();
+        for v in extra_normals {
+            let v = v.normalize();
+            let (tangent1, tangent2) = v.any_orthonormal_pair();
+            normals.push(v);
+            frames.push(LocalFrame { tangent1, tangent2 });
+        }
+        let delaunay = OnceLock::new();
+        if let Some(Ok(old)) = self.delaunay.get() {
+            let fans: Vec<(Vec<u32>, crate::local_delaunay::FanShape)> = queried
+                .par_iter()
+                .with_min_len(256)
+                .map_init(crate::local_delaunay::StarBuffers::default, |scratch, &i| {
+                    let i = i as usize;
+                    let mut out = Vec::new();
+                    let shape =
+                        crate::local_delaunay::point_fan(&all, i, neighbourhoods.of(i), &frames[i], scratch, &mut out);
+                    (out, shape)
+                })
+                .collect();
+            let _ = delaunay.set(Ok(old.extended_with(&slot, &fans)));
+        }
+        Ok(SurfaceSample {
+            tree,
+            neighbourhoods,
+            normals,
+            frames,
+            normals_given: self.normals_given,
+            k,
+            seconds: start.elapsed().as_secs_f64(),
+            delaunay,
+        })
+    }
+
     /// The points.
     pub fn points(&self) -> &[Point3] {
         self.tree.points()
@@ -147,5 +265,68 @@ impl SurfaceSample {
             .get_or_init(|| local_delaunay(self.points(), &self.neighbourhoods, &self.frames))
             .as_ref()
             .map_err(Clone::clone)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::progress::NoProgress;
+    use pointweave_testkit::{shapes, Rng};
+
+    /// Extending a sample by points gives what building it from scratch gives: the same
+    /// neighbourhoods, normals, frames and Delaunay fans, whether or not the smaller sample's fans
+    /// were built first. Unit normals (a plane's), so that normalizing them again changes no bit.
+    #[test]
+    fn an_extended_sample_equals_the_sample_built_from_scratch() {
+        let plane = shapes::plane_patch(2500, 3);
+        let mut rng = Rng::new(11);
+        // A cluster of extra points inside, and a few outside the patch.
+        let mut extra: Vec<Point3> =
+            (0..60).map(|_| Point3::new(rng.range(0.3, 0.45), rng.range(0.5, 0.6), 0.0)).collect();
+        extra.extend((0..5).map(|i| Point3::new(1.05 + 0.01 * i as f64, 0.5, 0.0)));
+        let extra_normals = vec![Vector3::Z; extra.len()];
+        let all: Vec<Point3> = plane.points.iter().chain(&extra).copied().collect();
+        let all_normals = vec![Vector3::Z; all.len()];
+        let reference = SurfaceSample::build(&all, Some(&all_normals), 12, &NoProgress).expect("sample");
+        for fans_first in [false, true] {
+            let base = SurfaceSample::build(&plane.points, Some(&plane.normals), 12, &NoProgress).expect("sample");
+            if fans_first {
+                base.delaunay().expect("fans");
+            }
+            let extended = base.extended(&extra, &extra_normals, &NoProgress).expect("extended");
+            assert_eq!(extended.points(), reference.points());
+            assert_eq!(extended.neighbourhoods, reference.neighbourhoods, "fans first: {fans_first}");
+            assert_eq!(extended.normals, reference.normals);
+            assert_eq!(extended.frames, reference.frames);
+            assert_eq!(extended.delaunay().expect("fans"), reference.delaunay().expect("fans"));
+            assert_eq!(extended.k, 12);
+        }
+        // Points near the cluster did change neighbours (the test exercises the re-query).
+        let base = SurfaceSample::build(&plane.points, Some(&plane.normals), 12, &NoProgress).expect("sample");
+        let changed =
+            (0..plane.points.len()).filter(|&i| base.neighbourhoods.of(i) != reference.neighbourhoods.of(i)).count();
+        assert!(changed > 60, "{changed}");
+    }
+
+    #[test]
+    fn bad_extra_points_are_named() {
+        let plane = shapes::plane_patch(200, 1);
+        let base = SurfaceSample::build(&plane.points, Some(&plane.normals), 8, &NoProgress).expect("sample");
+        let nan = [Point3::new(0.5, 0.5, 0.0), Point3::new(f64::NAN, 0.0, 0.0)];
+        match base.extended(&nan, &[Vector3::Z; 2], &NoProgress) {
+            Err(NormalsError::NonFinite { point }) => assert_eq!(point, 201),
+            other => panic!("{other:?}"),
+        }
+        match base.extended(&nan[..1], &[Vector3::ZERO], &NoProgress) {
+            Err(NormalsError::NonFinite { point }) => assert_eq!(point, 200),
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(
+            base.extended(&nan[..1], &[], &NoProgress),
+            Err(NormalsError::NormalsMismatch { points: 1, normals: 0 })
+        ));
+        let same = base.extended(&[], &[], &NoProgress).expect("no extra points");
+        assert_eq!(same.neighbourhoods, base.neighbourhoods);
     }
 }

@@ -9,6 +9,8 @@
 //!   deterministic for any thread count, reporting iterations, residual and breakdowns.
 //! * [`multigrid`]: smoothed-aggregation multigrid for the family `B + λM` (built once, a
 //!   symmetric V-cycle per λ), the preconditioner of the smoothing chapter's large λ.
+//! * [`single_precision`]: a CSR matrix with `f32` values, the cheaper fine-level operator of
+//!   the multigrid cycle of a nonsymmetric solve.
 //! * [`direct`]: sparse Cholesky (AMD ordering, reusable symbolic factor) and LU (COLAMD,
 //!   partial pivoting) through faer.
 //! * [`dense`]: the dense symmetric eigendecomposition through faer, for the small-problem
@@ -23,6 +25,7 @@ pub mod eigen3;
 pub mod krylov;
 pub mod median;
 pub mod multigrid;
+pub mod single_precision;
 pub mod solve;
 pub mod sparse;
 
@@ -35,5 +38,6 @@ pub use krylov::{
 };
 pub use median::median;
 pub use multigrid::{Multigrid, MultigridHierarchy, MultigridParams, SmootherBounds, CANDIDATE_STRENGTH};
+pub use single_precision::SinglePrecisionCsr;
 pub use solve::{solve_sparse, SolveError, SolverChoice, SolverParams, SolverReport, SparseSolution};
 pub use sparse::{CsrMatrix, SparseError};

@@ -48,9 +48,10 @@ use rayon::prelude::*;
 use super::direct::{CholeskySymbolic, DirectError, FillOrdering, LuFactor};
 use super::krylov::{
     bicgstab, bicgstab_block_preconditioned, conjugate_gradient, norm, preconditioned_conjugate_gradient_block,
-    residual, IterativeParams,
+    residual, IterativeParams, LinearOperator,
 };
 use super::multigrid::{MultigridHierarchy, MultigridParams, SmootherBounds};
+use super::single_precision::SinglePrecisionCsr;
 use super::CsrMatrix;
 
 /// Largest relative difference `|a_ij − a_ji| / max(|a_ij|, |a_ji|)` still called symmetric.
@@ -375,8 +376,16 @@ fn multigrid_solve(
     let hierarchy =
         MultigridHierarchy::build_single(a, &MultigridParams { smoother_degree, ..MultigridParams::default() });
     let failure = |reason| MultigridFailure { residual: f64::NAN, iterations: 0, reason };
-    let cycle =
-        hierarchy.at(0.0, a, SmootherBounds::Estimated).ok_or(failure("no usable coarse factor or diagonal"))?;
+    // The nonsymmetric cycle reads the fine matrix with its values in f32 (`single_precision`):
+    // a fixed linear preconditioner a third cheaper to apply; BiCGSTAB keeps the exact matrix.
+    let single = (!symmetric).then(|| SinglePrecisionCsr::new(a));
+    let fine: &dyn LinearOperator = match &single {
+        Some(s) => s,
+        None => a,
+    };
+    let cycle = hierarchy
+        .at_with(0.0, a, fine, SmootherBounds::Estimated)
+        .ok_or(failure("no usable coarse factor or diagonal"))?;
     let setup = start.elapsed().as_secs_f64();
     // A cycle that does not work shows in the first hundreds of iterations; the fallback then
     // takes over instead of the default limit of 2n.

@@ -231,39 +231,7 @@ impl CsrMatrix {
         ys: &mut [&mut [f64]],
         map: impl Fn(usize, usize, f64) -> f64 + Sync,
     ) {
-        const BLOCK: usize = 2048;
-        const FUSED: usize = 4;
-        assert!(xs.iter().all(|x| x.len() == self.cols), "vector length");
-        assert_eq!(xs.len(), ys.len(), "one output per vector");
-        assert!(ys.iter().all(|y| y.len() == self.rows()), "output length");
-        let n = self.rows();
-        // Block-major mutable views: blocks[b][c] is rows b·BLOCK.. of output c.
-        let mut blocks: Vec<Vec<&mut [f64]>> = (0..n.div_ceil(BLOCK)).map(|_| Vec::with_capacity(xs.len())).collect();
-        for y in ys.iter_mut() {
-            for (b, chunk) in y.chunks_mut(BLOCK).enumerate() {
-                blocks[b].push(chunk);
-            }
-        }
-        blocks.into_par_iter().enumerate().for_each(|(b, mut outs)| {
-            let start = b * BLOCK;
-            for group in (0..xs.len()).step_by(FUSED) {
-                let width = FUSED.min(xs.len() - group);
-                for r in 0..outs.first().map_or(0, |o| o.len()) {
-                    let i = start + r;
-                    let (cols, vals) = self.row(i);
-                    let mut acc = [0.0f64; FUSED];
-                    for (&j, &v) in cols.iter().zip(vals) {
-                        let j = j as usize;
-                        for (c, a) in acc.iter_mut().enumerate().take(width) {
-                            *a += v * xs[group + c][j];
-                        }
-                    }
-                    for (c, a) in acc.iter().enumerate().take(width) {
-                        outs[group + c][r] = map(i, group + c, *a);
-                    }
-                }
-            }
-        });
+        mul_vecs_map_into(&self.offsets, &self.indices, &self.values, self.cols, xs, ys, map);
     }
 
     /// The product `A B` (`rows × other.cols`), rows in parallel: row `i` is
@@ -404,6 +372,86 @@ pub(crate) fn backward_error(a_norm: f64, x: &[f64], b: &[f64], r: &[f64]) -> f6
     } else {
         max_abs(r) / scale
     }
+}
+
+/// [`CsrMatrix::mul_vecs_map_into`] on the raw CSR arrays, for any stored value type that widens
+/// to `f64` (the `f32` copy of [`super::single_precision::SinglePrecisionCsr`]); every product
+/// and sum is taken in `f64`.
+pub(crate) fn mul_vecs_map_into<V: Copy + Into<f64> + Sync>(
+    offsets: &[usize],
+    indices: &[u32],
+    values: &[V],
+    cols: usize,
+    xs: &[&[f64]],
+    ys: &mut [&mut [f64]],
+    map: impl Fn(usize, usize, f64) -> f64 + Sync,
+) {
+    const BLOCK: usize = 2048;
+    let rows = offsets.len().saturating_sub(1);
+    const FUSED: usize = 4;
+    assert!(xs.iter().all(|x| x.len() == cols), "vector length");
+    assert_eq!(xs.len(), ys.len(), "one output per vector");
+    assert!(ys.iter().all(|y| y.len() == rows), "output length");
+    let n = rows;
+    // Block-major mutable views: blocks[b][c] is rows b·BLOCK.. of output c.
+    let mut blocks: Vec<Vec<&mut [f64]>> = (0..n.div_ceil(BLOCK)).map(|_| Vec::with_capacity(xs.len())).collect();
+    for y in ys.iter_mut() {
+        for (b, chunk) in y.chunks_mut(BLOCK).enumerate() {
+            blocks[b].push(chunk);
+        }
+    }
+    blocks.into_par_iter().enumerate().for_each(|(b, mut outs)| {
+        let start = b * BLOCK;
+        // One and two vectors (a solve's one or two coordinates) with the vectors bound
+        // outside the entry loop; the same sums in the same order as the general loop.
+        if let ([x0], [o0]) = (xs, outs.as_mut_slice()) {
+            for (r, o) in o0.iter_mut().enumerate() {
+                let i = start + r;
+                let (row_cols, vals) = (&indices[offsets[i]..offsets[i + 1]], &values[offsets[i]..offsets[i + 1]]);
+                let mut s0 = 0.0f64;
+                for (&j, &v) in row_cols.iter().zip(vals) {
+                    let v: f64 = v.into();
+                    s0 += v * x0[j as usize];
+                }
+                *o = map(i, 0, s0);
+            }
+            return;
+        }
+        if let ([x0, x1], [o0, o1]) = (xs, outs.as_mut_slice()) {
+            for (r, (p0, p1)) in o0.iter_mut().zip(o1.iter_mut()).enumerate() {
+                let i = start + r;
+                let (row_cols, vals) = (&indices[offsets[i]..offsets[i + 1]], &values[offsets[i]..offsets[i + 1]]);
+                let (mut s0, mut s1) = (0.0f64, 0.0f64);
+                for (&j, &v) in row_cols.iter().zip(vals) {
+                    let v: f64 = v.into();
+                    let j = j as usize;
+                    s0 += v * x0[j];
+                    s1 += v * x1[j];
+                }
+                *p0 = map(i, 0, s0);
+                *p1 = map(i, 1, s1);
+            }
+            return;
+        }
+        for group in (0..xs.len()).step_by(FUSED) {
+            let width = FUSED.min(xs.len() - group);
+            for r in 0..outs.first().map_or(0, |o| o.len()) {
+                let i = start + r;
+                let (row_cols, vals) = (&indices[offsets[i]..offsets[i + 1]], &values[offsets[i]..offsets[i + 1]]);
+                let mut acc = [0.0f64; FUSED];
+                for (&j, &v) in row_cols.iter().zip(vals) {
+                    let v: f64 = v.into();
+                    let j = j as usize;
+                    for (c, a) in acc.iter_mut().enumerate().take(width) {
+                        *a += v * xs[group + c][j];
+                    }
+                }
+                for (c, a) in acc.iter().enumerate().take(width) {
+                    outs[group + c][r] = map(i, group + c, *a);
+                }
+            }
+        }
+    });
 }
 
 #[cfg(test)]

@@ -32,7 +32,8 @@
 mod star;
 
 use rayon::prelude::*;
-use star::{delaunay_star, FanShape, Projected, StarScratch};
+pub(crate) use star::FanShape;
+use star::{delaunay_star, Projected, StarScratch};
 
 use crate::neighbourhood::Neighbourhoods;
 use crate::normals::LocalFrame;
@@ -96,6 +97,28 @@ impl DelaunayNeighbourhoods {
     /// Whether there are no points.
     pub fn is_empty(&self) -> bool {
         self.open.is_empty()
+    }
+
+    /// The neighbourhoods of a larger point set (`SurfaceSample::extended`): point `i` keeps its
+    /// fan here when `slot[i]` is `u32::MAX` and takes `fans[slot[i]]` otherwise (points beyond
+    /// [`len`](Self::len) always take a new fan).
+    pub(crate) fn extended_with(&self, slot: &[u32], fans: &[(Vec<u32>, FanShape)]) -> DelaunayNeighbourhoods {
+        let mut out = DelaunayNeighbourhoods { offsets: Vec::with_capacity(slot.len() + 1), ..Default::default() };
+        out.offsets.push(0);
+        for (i, &s) in slot.iter().enumerate() {
+            if s == u32::MAX {
+                out.indices.extend_from_slice(self.of(i));
+                out.open.push(self.open[i]);
+                out.collinear.push(self.collinear[i]);
+            } else {
+                let (fan, shape) = &fans[s as usize];
+                out.indices.extend_from_slice(fan);
+                out.open.push(*shape != FanShape::Closed);
+                out.collinear.push(*shape == FanShape::Collinear);
+            }
+            out.offsets.push(out.indices.len());
+        }
+        out
     }
 
     /// The Delaunay neighbours of point `i`, counter-clockwise.

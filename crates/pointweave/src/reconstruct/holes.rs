@@ -234,7 +234,7 @@ fn attempt(
     lap("virtual points", &mut stage_seconds);
 
     // Parameterization of real and virtual points.
-    let aug = SurfaceSample::build(&aug_points, Some(&aug_normals), params.meshless.k, progress)?;
+    let aug = sample.extended(&aug_points[n..], &aug_normals[n..], progress)?;
     let positions = border(points, &outer_loop, &params.meshless)?;
     let mut fixed = vec![false; aug_points.len()];
     for &i in &outer_loop {
