@@ -160,7 +160,7 @@ impl SurfaceSample {
             return Err(NormalsError::NormalsMismatch { points: extra_points.len(), normals: extra_normals.len() });
         }
         if let Some(e) = (0..extra_points.len()).find(|&e| {
-            !extra_points[e].is_finite() || !(extra_normals[e].is_finite() && extra_normals[e].length_squared() > 0.0)
+            !(extra_points[e].is_finite() && extra_normals[e].is_finite() && extra_normals[e].length_squared() > 0.0)
         }) {
             return Err(NormalsError::NonFinite { point: n + e });
         }
