@@ -9,6 +9,7 @@ use pointweave::mesh::MeshTopology;
 use pointweave::progress::NoProgress;
 use pointweave::reconstruct::{
     delaunay_2d, meshless, MeshlessBorder, MeshlessError, MeshlessParams, MeshlessResult, MeshlessWeights,
+    MESHLESS_TOLERANCE,
 };
 use pointweave::Point3;
 use pointweave_testkit::shapes::{self, height_field};
@@ -168,25 +169,37 @@ fn multigrid_and_direct_solves_give_the_same_map_and_triangulation() {
         let mut lu = MeshlessParams::default();
         lu.solver.choice = SolverChoice::Lu;
         let direct = meshless(&sample.points, Some(&sample.normals), &lu, &NoProgress).unwrap();
-        let mut params = MeshlessParams::default();
-        params.solver.choice = choice;
-        let mg = meshless(&sample.points, Some(&sample.normals), &params, &NoProgress).unwrap();
-        let report = &mg.triangulation.solve;
-        assert_eq!(report.method, SolverChoice::Multigrid, "n {n}: {}", report.reason);
-        assert!(report.iterations.iter().all(|&i| i <= 40), "n {n}: {:?}", report.iterations);
-        let worst = direct
-            .triangulation
-            .uv
-            .iter()
-            .zip(&mg.triangulation.uv)
-            .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
-            .fold(0.0f64, f64::max);
-        assert!(worst < 1e-9, "n {n}: multigrid differs from LU by {worst}");
-        assert_eq!(
-            canonical(&mg.triangulation.mesh.triangles),
-            canonical(&direct.triangulation.mesh.triangles),
-            "n {n}"
-        );
+        // To round-off (1e-12), and at the pipeline's default stopping rule
+        // (MESHLESS_TOLERANCE = 1e-10): parameters within 1e-9, respectively within 1e-5 of the
+        // parameter spacing √(π/n) of LU's, and LU's triangles.
+        for (tolerance, bound) in [(1e-12, 1e-9), (MESHLESS_TOLERANCE, 1e-5 * (std::f64::consts::PI / n as f64).sqrt())]
+        {
+            let mut params = MeshlessParams::default();
+            params.solver.choice = choice;
+            params.solver.iterative.tolerance = tolerance;
+            let mg = meshless(&sample.points, Some(&sample.normals), &params, &NoProgress).unwrap();
+            let report = &mg.triangulation.solve;
+            assert_eq!(report.method, SolverChoice::Multigrid, "n {n}: {}", report.reason);
+            assert!(report.iterations.iter().all(|&i| i <= 40), "n {n}: {:?}", report.iterations);
+            assert!(report.relative_residual <= tolerance, "n {n}: {}", report.relative_residual);
+            let worst = direct
+                .triangulation
+                .uv
+                .iter()
+                .zip(&mg.triangulation.uv)
+                .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
+                .fold(0.0f64, f64::max);
+            println!(
+                "n {n}, tolerance {tolerance:e}: {:?} iterations, max difference to LU {worst:.2e}",
+                report.iterations
+            );
+            assert!(worst < bound, "n {n}, tolerance {tolerance:e}: multigrid differs from LU by {worst}");
+            assert_eq!(
+                canonical(&mg.triangulation.mesh.triangles),
+                canonical(&direct.triangulation.mesh.triangles),
+                "n {n}, tolerance {tolerance:e}"
+            );
+        }
     }
 }
 

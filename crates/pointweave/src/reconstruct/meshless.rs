@@ -114,12 +114,24 @@ pub struct MeshlessParams {
     pub spacing: Spacing,
     /// Options of the boundary stage (its `k` is replaced by this `k`).
     pub boundary: BoundaryParams,
-    /// The linear solver (default automatic, with the default memory budget).
+    /// The linear solver (default automatic, with the default memory budget; iterative solves
+    /// to a relative residual of [`MESHLESS_TOLERANCE`]).
     pub solver: SolverParams,
     /// Repair diagonals that fold against the normals by edge flips (`reconstruct::flips`).
     /// Default `true`; `false` gives the thesis's plain planar triangulation.
     pub normal_flips: bool,
 }
+
+/// Relative residual at which an iterative solve of the parameterization stops (the multigrid
+/// path from 50,000 unknowns on). The mesh depends on the parameters only through the planar
+/// Delaunay triangulation of the parameter points, so the solve needs to be accurate far below
+/// their spacing, not to round-off. Measured on the 1M-point disc with four holes
+/// (`benches/compare_mesh.py`, 939,105 unknowns): the triangles at 1e-10 (38 + 35 iterations)
+/// and at 1e-9 (35 + 30) are exactly those at 1e-12 (44 + 40) and of LU; at 1e-8 (31 + 27)
+/// 10 of 1.85M triangles differ. 1e-10 keeps a hundredfold margin over that and saves about a
+/// seventh of the iterations. (`param`'s own default stays 1e-12: there the parameters are
+/// the output.)
+pub const MESHLESS_TOLERANCE: f64 = 1e-10;
 
 impl Default for MeshlessParams {
     fn default() -> Self {
@@ -129,7 +141,11 @@ impl Default for MeshlessParams {
             border: MeshlessBorder::Circle,
             spacing: Spacing::ChordLength,
             boundary: BoundaryParams::default(),
-            solver: crate::param::ConvexMapParams::default().solver,
+            solver: {
+                let mut solver = crate::param::ConvexMapParams::default().solver;
+                solver.iterative.tolerance = MESHLESS_TOLERANCE;
+                solver
+            },
             normal_flips: true,
         }
     }

@@ -25,7 +25,7 @@ pub mod weatherill_hassan;
 pub use holes::{holes, HoleLayout, HoleReport, HolesParams, HolesResult};
 pub use meshless::{
     meshless, meshless_system, MeshlessBorder, MeshlessError, MeshlessParams, MeshlessResult, MeshlessSystem,
-    MeshlessWeights, Triangulation,
+    MeshlessWeights, Triangulation, MESHLESS_TOLERANCE,
 };
 pub use planar::{constrained_2d, delaunay_2d, ConstrainedTriangulation, PlanarError, PlanarTriangulation};
 pub use snap::{snap, SnapError, SnapParams, SnapResult, VoxelSize};
