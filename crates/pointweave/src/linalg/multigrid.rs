@@ -84,6 +84,20 @@ const DENSE_LIMIT: usize = 2000;
 /// 1.0 → 31 iterations, 1.3 → 25, 1.6 → 22, 2.0 → 18, 2.5 and 3.0 → 17.5.
 const OVER_CORRECTION: f64 = 2.0;
 
+/// First level of a nonsymmetric hierarchy that visits its coarser level twice per cycle (a
+/// W-cycle from there down; the fine level visits level 1 once, the coarsest is solved exactly).
+/// Plain aggregation loses accuracy level by level, and a V-cycle's iterations grow with the
+/// number of levels (24 at 50k unknowns, 42 at 1M); doubling the visits where the levels are
+/// small restores most of it for a few percent more work per cycle. Measured on the meshless
+/// system of the 1M-point disc with four holes (`benches/compare_mesh.py`, 939,105 unknowns,
+/// BiCGSTAB to 1e-10, 2 threads): V-cycle 38 + 35 iterations in 2.5–2.8 s; W from level 1 (this)
+/// 21 + 21 in 1.6–1.7 s; W from level 2 only (levels 2 and 3) 21 + 21 in 1.6–1.7 s; W at every
+/// level (from 0) 17 + 21 in 1.7 s; a second visit of level 1 alone 98 + 82 (the fine level's
+/// over-correction then overshoots). The triangles of the meshless pipeline are unchanged. The
+/// symmetric family keeps its V-cycle (a second visit would need a convergent cycle to stay
+/// positive definite for CG).
+const W_FROM_LEVEL: usize = 1;
+
 /// Marks a point in no aggregate yet.
 const UNSET: u32 = u32::MAX;
 
@@ -143,7 +157,9 @@ impl MultigridHierarchy {
     ///   symmetric part of a row-dominant M-matrix is indefinite wherever a column's weights sum
     ///   to more than its row's, and measured on the meshless systems the Galerkin products lost
     ///   their positive diagonal two levels down.) The coarse correction is scaled by
-    ///   2 (over-correction: a piecewise constant prolongator makes the coarse operator too stiff), the smoothers use the Gershgorin bound whatever `bounds` says
+    ///   2 (over-correction: a piecewise constant prolongator makes the coarse operator too stiff),
+    ///   the levels from the first coarse one down are visited twice per cycle (a W-cycle there,
+    ///   which keeps the iterations from growing with the levels), the smoothers use the Gershgorin bound whatever `bounds` says
     ///   (Lanczos assumes symmetry), and the coarsest level is factored by dense LU. The cycle is
     ///   a fixed nonsymmetric map: the preconditioner of
     ///   [`super::krylov::bicgstab_preconditioned`].
@@ -343,7 +359,8 @@ impl<'a> Multigrid<'a> {
         }
     }
 
-    /// One V-cycle from a zero guess for each right-hand side: approximations of `A_level⁻¹ b_c`,
+    /// One cycle from a zero guess for each right-hand side (a V-cycle; for a nonsymmetric
+    /// hierarchy a W-cycle from [`W_FROM_LEVEL`] down): approximations of `A_level⁻¹ b_c`,
     /// all columns through each matrix in one pass.
     fn cycle(&self, level: usize, bs: &[&[f64]]) -> Vec<Vec<f64>> {
         let a = self.operator(level);
@@ -363,7 +380,17 @@ impl<'a> Multigrid<'a> {
         smoother.smooth(a, bs, &mut xs, degree);
         let rs = residuals(a, &xs, bs);
         let coarse_rs = self.hierarchy.restrictions[level].mul_vecs(&as_slices(&rs));
-        let coarse_xs = self.cycle(level + 1, &as_slices(&coarse_rs));
+        let mut coarse_xs = self.cycle(level + 1, &as_slices(&coarse_rs));
+        if !self.hierarchy.symmetric && level >= W_FROM_LEVEL && level + 2 < self.hierarchy.levels() {
+            // A second visit of the coarser level (W-cycle below the first coarse level): one
+            // more cycle on the residual of the first visit's solution. Not at the coarsest
+            // level, which is solved exactly.
+            let r2 = residuals(self.operator(level + 1), &coarse_xs, &as_slices(&coarse_rs));
+            let e2 = self.cycle(level + 1, &as_slices(&r2));
+            for (x, e) in coarse_xs.iter_mut().zip(&e2) {
+                axpy(1.0, e, x);
+            }
+        }
         let corrections = self.hierarchy.prolongators[level].mul_vecs(&as_slices(&coarse_xs));
         let scale = if self.hierarchy.symmetric { 1.0 } else { OVER_CORRECTION };
         for (x, c) in xs.iter_mut().zip(&corrections) {
