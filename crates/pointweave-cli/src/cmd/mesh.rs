@@ -205,6 +205,7 @@ pub fn run(args: MeshArgs) -> anyhow::Result<()> {
         "weights": params.weights.name(),
         "fallback_points": tri.fallback_points,
         "edge_flips": tri.edge_flips,
+        "fold_patches": tri.fold_patches,
         "flipped_against_normals": tri.flipped_against_normals,
         "solver": tri.solve,
         "topology": t,

@@ -56,7 +56,9 @@ use crate::spatial::{morton, SpatialIndex};
 use crate::surface::SurfaceSample;
 use crate::types::{Point3, TriMesh, Vector3};
 
-use super::meshless::{border, finish, interior_rows, prepare, MeshlessError, MeshlessParams, Prepared, Triangulation};
+use super::meshless::{
+    border, finish, interior_rows, prepare, Finished, MeshlessError, MeshlessParams, Prepared, Triangulation,
+};
 use super::planar::constrained_2d;
 use super::weatherill_hassan::{fill_polygon, FillParams};
 
@@ -324,7 +326,7 @@ fn attempt(
     let dropped: Vec<u32> = planar.dropped.into_iter().filter(|&i| (i as usize) < n).collect();
     let mesh = TriMesh { vertices: points.to_vec(), triangles };
     lap("triangulation", &mut stage_seconds);
-    let (mesh, edge_flips, flipped_against_normals, topology) =
+    let Finished { mesh, edge_flips, fold_patches, flipped: flipped_against_normals, topology } =
         finish(mesh, &sample.normals, params.meshless.normal_flips, &mut stage_seconds)?;
     uv.truncate(n);
     let triangulation = Triangulation {
@@ -336,6 +338,7 @@ fn attempt(
         dropped,
         flipped_against_normals,
         edge_flips,
+        fold_patches,
         solve: map.solve,
         topology,
         stage_seconds,

@@ -35,8 +35,12 @@
 //!    (`reconstruct::planar`), whose connectivity is the 3D mesh. It is planar by construction,
 //!    so the mesh is a disc whatever the parameterization; a poor parameterization shows as long
 //!    triangles and as diagonals folded against the normals. Those are repaired by
-//!    normal-guided edge flips (`reconstruct::flips`; they keep every vertex and the boundary),
-//!    and what remains flipped is counted.
+//!    normal-guided edge flips (`reconstruct::flips`; they keep every vertex and the boundary).
+//!    A fold that no single flip mends (a vertex the map put beyond its neighbours) is then
+//!    repaired as the snapping method repairs its folds: the disc of triangles around it is
+//!    re-triangulated by constrained Delaunay in its plane (`snap`'s fold patches, one to three
+//!    rings; same vertices, same boundary). On the 1M-point disc with four holes this removed the
+//!    one triangle the flips left against the normals. What remains flipped is counted.
 //!
 //! Output vertices are the input points in input order; points with exactly the same parameter
 //! position as an earlier one cannot be vertices and are listed as dropped. Exact 3D duplicates
@@ -117,8 +121,9 @@ pub struct MeshlessParams {
     /// The linear solver (default automatic, with the default memory budget; iterative solves
     /// to a relative residual of [`MESHLESS_TOLERANCE`]).
     pub solver: SolverParams,
-    /// Repair diagonals that fold against the normals by edge flips (`reconstruct::flips`).
-    /// Default `true`; `false` gives the thesis's plain planar triangulation.
+    /// Repair diagonals that fold against the normals by edge flips (`reconstruct::flips`), and
+    /// the folds left after them by local re-triangulation (module docs, step 6). Default
+    /// `true`; `false` gives the thesis's plain planar triangulation.
     pub normal_flips: bool,
 }
 
@@ -225,6 +230,9 @@ pub struct Triangulation {
     pub flipped_against_normals: usize,
     /// Edges flipped to agree with the normals ([`MeshlessParams::normal_flips`]).
     pub edge_flips: usize,
+    /// Patches around triangles still folded after the flips that were re-triangulated in their
+    /// plane (`snap`'s fold repair; [`MeshlessParams::normal_flips`]).
+    pub fold_patches: usize,
     /// The linear solve.
     pub solve: SolverReport,
     /// Topology of the output (the `pointweave check` report).
@@ -243,22 +251,41 @@ pub struct MeshlessResult {
     pub holes_ignored: usize,
 }
 
-/// The last steps of both methods: the normal-guided flips (if `flips`), the count of triangles
-/// still flipped against `normals`, and the topology report, timed into `stages`.
+/// What [`finish`] did and found.
+pub(crate) struct Finished {
+    pub mesh: TriMesh,
+    pub edge_flips: usize,
+    pub fold_patches: usize,
+    pub flipped: usize,
+    pub topology: TopologyReport,
+}
+
+/// The last steps of both methods, timed into `stages`: if `flips`, the normal-guided flips and
+/// then the repair of the folds they leave (a triangle around a vertex that the map put on the
+/// wrong side of its neighbours cannot be mended by one flip: the disc of triangles around it is
+/// re-triangulated in its plane, `snap::repair_folds`, which keeps the vertices and the
+/// boundary); then the count of triangles still flipped against `normals` and the topology
+/// report.
 pub(crate) fn finish(
     mut mesh: TriMesh,
     normals: &[Vector3],
     flips: bool,
     stages: &mut Vec<(&'static str, f64)>,
-) -> Result<(TriMesh, usize, usize, TopologyReport), MeshlessError> {
+) -> Result<Finished, MeshlessError> {
     let clock = Instant::now();
-    let edge_flips = if flips { flip_to_normals(&mut mesh, normals) } else { 0 };
+    let (edge_flips, fold_patches) = if flips {
+        let edge_flips = flip_to_normals(&mut mesh, normals);
+        let patches = super::snap::patch::repair_folds(&mesh.vertices, normals, &mut mesh.triangles);
+        (edge_flips, patches)
+    } else {
+        (0, 0)
+    };
     stages.push(("flips", clock.elapsed().as_secs_f64()));
     let clock = Instant::now();
     let flipped = flipped_against(&mesh, normals);
     let topology = topology_report(&mesh)?;
     stages.push(("check", clock.elapsed().as_secs_f64()));
-    Ok((mesh, edge_flips, flipped, topology))
+    Ok(Finished { mesh, edge_flips, fold_patches, flipped, topology })
 }
 
 /// Triangulates the disc-like cloud `points` by meshless parameterization (module docs).
@@ -301,7 +328,7 @@ pub fn meshless(
     let planar = delaunay_2d(&map.uv)?;
     let mesh = TriMesh { vertices: points.to_vec(), triangles: planar.triangles };
     lap("triangulation", &mut stage_seconds);
-    let (mesh, edge_flips, flipped_against_normals, topology) =
+    let Finished { mesh, edge_flips, fold_patches, flipped: flipped_against_normals, topology } =
         finish(mesh, &sample.normals, params.normal_flips, &mut stage_seconds)?;
     let triangulation = Triangulation {
         mesh,
@@ -312,6 +339,7 @@ pub fn meshless(
         dropped: planar.dropped,
         flipped_against_normals,
         edge_flips,
+        fold_patches,
         solve: map.solve,
         topology,
         stage_seconds,
@@ -523,4 +551,43 @@ pub(crate) fn is_flipped(points: &[Point3], normals: &[Vector3], t: [u32; 3]) ->
     let [a, b, c] = t.map(|i| points[i as usize]);
     let m: Vector3 = t.iter().map(|&i| normals[i as usize]).sum();
     (b - a).cross(c - a).dot(m) <= 0.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A grid disc whose centre vertex sits beyond its neighbours (as a distorted map leaves it):
+    /// the flips and the fold repair of `finish` leave no triangle against the normals, with the
+    /// same vertices, one boundary loop and χ = 1; without `flips` nothing changes.
+    #[test]
+    fn finish_repairs_a_fold_that_flips_alone_cannot() {
+        let side = 7;
+        let mut vertices: Vec<Point3> =
+            (0..side * side).map(|i| Point3::new((i % side) as f64, (i / side) as f64, 0.0)).collect();
+        let id = |x: usize, y: usize| (y * side + x) as u32;
+        let mut triangles = Vec::new();
+        for y in 0..side - 1 {
+            for x in 0..side - 1 {
+                triangles.push([id(x, y), id(x + 1, y), id(x + 1, y + 1)]);
+                triangles.push([id(x, y), id(x + 1, y + 1), id(x, y + 1)]);
+            }
+        }
+        // The centre (3, 3) moved past its neighbours' ring.
+        vertices[id(3, 3) as usize] = Point3::new(3.6, 4.7, 0.0);
+        let normals = vec![Vector3::Z; vertices.len()];
+        let mesh = TriMesh { vertices, triangles };
+        let folded = flipped_against(&mesh, &normals);
+        assert!(folded > 0);
+        let mut stages = Vec::new();
+        let plain = finish(mesh.clone(), &normals, false, &mut stages).unwrap();
+        assert_eq!((plain.flipped, plain.edge_flips, plain.fold_patches), (folded, 0, 0));
+        let done = finish(mesh.clone(), &normals, true, &mut stages).unwrap();
+        assert_eq!(done.flipped, 0, "{} flips, {} patches", done.edge_flips, done.fold_patches);
+        assert!(done.fold_patches >= 1, "{} flips", done.edge_flips);
+        let t = &done.topology;
+        assert!(t.edge_manifold && t.vertex_manifold && t.consistently_oriented);
+        assert_eq!((t.boundary_loops, t.euler_characteristic, t.referenced_vertices), (1, 1, side * side));
+        assert_eq!(done.mesh.vertices, mesh.vertices);
+    }
 }

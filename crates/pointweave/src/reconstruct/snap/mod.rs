@@ -65,7 +65,7 @@ mod collapse;
 mod grid;
 mod insert;
 mod mates;
-mod patch;
+pub(crate) mod patch;
 mod regular;
 mod trace;
 mod voxel_set;
