@@ -19,6 +19,13 @@ use crate::progress::Progress;
 use crate::spatial::{KdTree, SpatialIndex};
 use crate::types::{Point3, Vector3};
 
+/// A given normal as the sample uses it: normalized, with any tangent basis as its frame.
+fn given_normal(v: Vector3) -> (Vector3, LocalFrame) {
+    let normal = v.normalize();
+    let (tangent1, tangent2) = normal.any_orthonormal_pair();
+    (normal, LocalFrame { tangent1, tangent2 })
+}
+
 /// Points with their neighbourhoods, normals and frames (module docs).
 #[derive(Clone, Debug)]
 pub struct SurfaceSample {
@@ -69,14 +76,7 @@ impl SurfaceSample {
         let (normals_out, frames, neighbourhoods) = match usable {
             Some(given) => {
                 let nb = crate::neighbourhood::compute(&tree, Neighbourhood::Knn { k }, progress)?;
-                let n: Vec<Vector3> = given.iter().map(|v| v.normalize()).collect();
-                let frames = n
-                    .iter()
-                    .map(|v| {
-                        let (tangent1, tangent2) = v.any_orthonormal_pair();
-                        LocalFrame { tangent1, tangent2 }
-                    })
-                    .collect();
+                let (n, frames) = given.iter().map(|&v| given_normal(v)).unzip();
                 (n, frames, nb)
             }
             None => {
@@ -140,8 +140,8 @@ impl SurfaceSample {
     /// all others; only those points and the extra ones are queried again. Likewise, if the local
     /// Delaunay neighbourhoods of `self` were built, the new sample starts with them and refits
     /// only the fans whose neighbours changed (a fan depends on the point, its neighbours and its
-    /// frame only). Extra normals are normalized and get [`Vector3::any_orthonormal_pair`]
-    /// frames, as given normals do in [`SurfaceSample::build`].
+    /// frame only). Extra normals are treated as given normals are in [`SurfaceSample::build`]:
+    /// normalized, with any tangent basis as the frame.
     ///
     /// # Errors
     /// [`NormalsError::NonFinite`] for a non-finite extra point or normal (named by its index in
@@ -217,11 +217,10 @@ impl SurfaceSample {
         }
         let mut normals = self.normals.clone();
         let mut frames = self.frames.clone();
-        for v in extra_normals {
-            let v = v.normalize();
-            let (tangent1, tangent2) = v.any_orthonormal_pair();
-            normals.push(v);
-            frames.push(LocalFrame { tangent1, tangent2 });
+        for &v in extra_normals {
+            let (normal, frame) = given_normal(v);
+            normals.push(normal);
+            frames.push(frame);
         }
         let delaunay = OnceLock::new();
         if let Some(Ok(old)) = self.delaunay.get() {

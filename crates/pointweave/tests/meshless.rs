@@ -14,9 +14,12 @@ use pointweave::reconstruct::{
 use pointweave::Point3;
 use pointweave_testkit::shapes::{self, height_field};
 
-/// Largest vertical distance between the mesh and the height field: sampled on every triangle
-/// (mesh → surface) and at the vertices (surface points of the sample, which are the vertices: 0).
-/// For a mesh over the graph of `f` the vertical distance bounds the true distance from above.
+/// The largest coordinate difference between two parameterizations of the same points.
+fn max_uv_difference(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter().zip(b).map(|(p, q)| (p[0] - q[0]).abs().max((p[1] - q[1]).abs())).fold(0.0f64, f64::max)
+}
+
 /// The triangles as sorted vertex triples, sorted: equal for the same triangulation whatever the
 /// order and orientation of its faces.
 fn canonical(triangles: &[[u32; 3]]) -> Vec<[u32; 3]> {
@@ -32,6 +35,9 @@ fn canonical(triangles: &[[u32; 3]]) -> Vec<[u32; 3]> {
     s
 }
 
+/// Largest vertical distance between the mesh and the height field: sampled on every triangle
+/// (mesh → surface) and at the vertices (surface points of the sample, which are the vertices: 0).
+/// For a mesh over the graph of `f` the vertical distance bounds the true distance from above.
 fn max_vertical_deviation(r: &MeshlessResult) -> f64 {
     let v = &r.triangulation.mesh.vertices;
     let mut worst = 0.0f64;
@@ -148,13 +154,7 @@ fn direct_and_iterative_solves_agree() {
     params.solver = SolverParams { choice: SolverChoice::Bicgstab, ..params.solver };
     let iterative = meshless(&sample.points, Some(&sample.normals), &params, &NoProgress).unwrap();
     assert_eq!(iterative.triangulation.solve.method, SolverChoice::Bicgstab);
-    let worst = direct
-        .triangulation
-        .uv
-        .iter()
-        .zip(&iterative.triangulation.uv)
-        .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
-        .fold(0.0f64, f64::max);
+    let worst = max_uv_difference(&direct.triangulation.uv, &iterative.triangulation.uv);
     println!("direct {} vs BiCGSTAB: max difference {worst:.2e}", direct.triangulation.solve.method.name());
     assert!(worst < 1e-8, "solvers differ by {worst}");
 }
@@ -182,13 +182,7 @@ fn multigrid_and_direct_solves_give_the_same_map_and_triangulation() {
             assert_eq!(report.method, SolverChoice::Multigrid, "n {n}: {}", report.reason);
             assert!(report.iterations.iter().all(|&i| i <= 40), "n {n}: {:?}", report.iterations);
             assert!(report.relative_residual <= tolerance, "n {n}: {}", report.relative_residual);
-            let worst = direct
-                .triangulation
-                .uv
-                .iter()
-                .zip(&mg.triangulation.uv)
-                .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
-                .fold(0.0f64, f64::max);
+            let worst = max_uv_difference(&direct.triangulation.uv, &mg.triangulation.uv);
             println!(
                 "n {n}, tolerance {tolerance:e}: {:?} iterations, max difference to LU {worst:.2e}",
                 report.iterations

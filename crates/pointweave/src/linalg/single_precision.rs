@@ -26,11 +26,19 @@ pub struct SinglePrecisionCsr<'a> {
 }
 
 impl<'a> SinglePrecisionCsr<'a> {
-    /// The `f32` copy of `a` (values rounded to nearest; values outside the `f32` range become
-    /// infinite, so use it for matrices of moderate entries, such as the convex-combination
-    /// systems).
-    pub fn new(a: &'a CsrMatrix) -> Self {
-        SinglePrecisionCsr { pattern: a, values: a.values.par_iter().with_min_len(4096).map(|&v| v as f32).collect() }
+    /// The `f32` copy of `a` (values rounded to nearest), or `None` when a finite value of `a` is
+    /// beyond the `f32` range (it would round to an infinity) or a nonzero one below it (it would
+    /// round to zero, dropping the entry): then the copy is not the small perturbation of `a`
+    /// the module docs describe, and the caller keeps `a`.
+    pub fn new(a: &'a CsrMatrix) -> Option<Self> {
+        let values: Vec<f32> = a.values.par_iter().with_min_len(4096).map(|&v| v as f32).collect();
+        let faithful = a
+            .values
+            .par_iter()
+            .zip(&values)
+            .with_min_len(4096)
+            .all(|(&v, &r)| (r.is_finite() || !v.is_finite()) && (r != 0.0 || v == 0.0));
+        faithful.then_some(SinglePrecisionCsr { pattern: a, values })
     }
 
     /// The rounded values, in the order of the pattern's entries.
@@ -66,21 +74,40 @@ mod tests {
             vec![vec![(0, 1.0 + 1e-12), (2, -0.1)], vec![(1, 3.3)], vec![(0, -1.0 / 3.0), (2, 2.0)]],
         )
         .expect("valid");
-        let single = SinglePrecisionCsr::new(&a);
+        let single = SinglePrecisionCsr::new(&a).expect("moderate values");
         let rounded = CsrMatrix { values: a.values.iter().map(|&v| f64::from(v as f32)).collect(), ..a.clone() };
-        let xs: [Vec<f64>; 3] = [vec![1.0, 2.0, 3.0], vec![-0.7, 0.25, 1e-3], vec![0.1, 0.2, 0.3]];
-        for width in 1..=3 {
+        let magnitudes = CsrMatrix { values: a.values.iter().map(|v| v.abs()).collect(), ..a.clone() };
+        let xs: [Vec<f64>; 5] = [
+            vec![1.0, 2.0, 3.0],
+            vec![-0.7, 0.25, 1e-3],
+            vec![0.1, 0.2, 0.3],
+            vec![-3.0, 0.5, 7.0],
+            vec![1e3, -1e-3, 0.0],
+        ];
+        for width in 1..=5 {
             let cols: Vec<&[f64]> = xs[..width].iter().map(Vec::as_slice).collect();
             let got = single.apply_block(&cols);
             assert_eq!(got, rounded.mul_vecs(&cols), "width {width}");
-            // Within the rounding of the values of the exact product.
-            for (g, e) in got.iter().zip(a.mul_vecs(&cols)) {
-                for (g, e) in g.iter().zip(e) {
-                    assert!((g - e).abs() <= 1e-7 * 4.0, "{g} vs {e}");
+            // Within the rounding of the values: |Ãx − Ax| ≤ 2⁻²⁴ |A| |x| (plus f64 round-off).
+            let abs_cols: Vec<Vec<f64>> = cols.iter().map(|x| x.iter().map(|v| v.abs()).collect()).collect();
+            let bound = magnitudes.mul_vecs(&abs_cols.iter().map(Vec::as_slice).collect::<Vec<_>>());
+            for ((g, e), b) in got.iter().zip(a.mul_vecs(&cols)).zip(&bound) {
+                for ((g, e), b) in g.iter().zip(e).zip(b) {
+                    assert!((g - e).abs() <= b * (f64::from(f32::EPSILON) / 2.0) * (1.0 + 1e-9) + 1e-15, "{g} vs {e}");
                 }
             }
         }
         assert_eq!(single.size(), 3);
         assert_eq!(single.values().len(), a.nnz());
+    }
+
+    #[test]
+    fn values_f32_cannot_hold_are_refused() {
+        let big = CsrMatrix::from_rows(2, vec![vec![(0, 1.0), (1, 1e300)], vec![(1, 2.0)]]).expect("valid");
+        assert!(SinglePrecisionCsr::new(&big).is_none());
+        let tiny = CsrMatrix::from_rows(2, vec![vec![(0, 1.0), (1, -1e-300)], vec![(1, 2.0)]]).expect("valid");
+        assert!(SinglePrecisionCsr::new(&tiny).is_none());
+        let zero = CsrMatrix::from_rows(2, vec![vec![(0, 1.0), (1, 0.0)], vec![(1, 2.0)]]).expect("valid");
+        assert!(SinglePrecisionCsr::new(&zero).is_some());
     }
 }

@@ -378,7 +378,8 @@ fn multigrid_solve(
     let failure = |reason| MultigridFailure { residual: f64::NAN, iterations: 0, reason };
     // The nonsymmetric cycle reads the fine matrix with its values in f32 (`single_precision`):
     // a fixed linear preconditioner a third cheaper to apply; BiCGSTAB keeps the exact matrix.
-    let single = (!symmetric).then(|| SinglePrecisionCsr::new(a));
+    // Values f32 cannot hold keep the f64 matrix.
+    let single = if symmetric { None } else { SinglePrecisionCsr::new(a) };
     let fine: &dyn LinearOperator = match &single {
         Some(s) => s,
         None => a,

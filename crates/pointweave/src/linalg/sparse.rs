@@ -376,7 +376,9 @@ pub(crate) fn backward_error(a_norm: f64, x: &[f64], b: &[f64], r: &[f64]) -> f6
 
 /// [`CsrMatrix::mul_vecs_map_into`] on the raw CSR arrays, for any stored value type that widens
 /// to `f64` (the `f32` copy of [`super::single_precision::SinglePrecisionCsr`]); every product
-/// and sum is taken in `f64`.
+/// and sum is taken in `f64`. The vectors go through the rows in groups of up to [`FUSED`], each
+/// group by [`fused_rows`] with its width fixed at compile time (the vectors bound outside the
+/// entry loop: one or two vectors, a solve's coordinates, are the common case).
 pub(crate) fn mul_vecs_map_into<V: Copy + Into<f64> + Sync>(
     offsets: &[usize],
     indices: &[u32],
@@ -388,70 +390,61 @@ pub(crate) fn mul_vecs_map_into<V: Copy + Into<f64> + Sync>(
 ) {
     const BLOCK: usize = 2048;
     let rows = offsets.len().saturating_sub(1);
-    const FUSED: usize = 4;
     assert!(xs.iter().all(|x| x.len() == cols), "vector length");
     assert_eq!(xs.len(), ys.len(), "one output per vector");
     assert!(ys.iter().all(|y| y.len() == rows), "output length");
-    let n = rows;
     // Block-major mutable views: blocks[b][c] is rows b·BLOCK.. of output c.
-    let mut blocks: Vec<Vec<&mut [f64]>> = (0..n.div_ceil(BLOCK)).map(|_| Vec::with_capacity(xs.len())).collect();
+    let mut blocks: Vec<Vec<&mut [f64]>> = (0..rows.div_ceil(BLOCK)).map(|_| Vec::with_capacity(xs.len())).collect();
     for y in ys.iter_mut() {
         for (b, chunk) in y.chunks_mut(BLOCK).enumerate() {
             blocks[b].push(chunk);
         }
     }
+    let csr = (offsets, indices, values);
     blocks.into_par_iter().enumerate().for_each(|(b, mut outs)| {
         let start = b * BLOCK;
-        // One and two vectors (a solve's one or two coordinates) with the vectors bound
-        // outside the entry loop; the same sums in the same order as the general loop.
-        if let ([x0], [o0]) = (xs, outs.as_mut_slice()) {
-            for (r, o) in o0.iter_mut().enumerate() {
-                let i = start + r;
-                let (row_cols, vals) = (&indices[offsets[i]..offsets[i + 1]], &values[offsets[i]..offsets[i + 1]]);
-                let mut s0 = 0.0f64;
-                for (&j, &v) in row_cols.iter().zip(vals) {
-                    let v: f64 = v.into();
-                    s0 += v * x0[j as usize];
-                }
-                *o = map(i, 0, s0);
-            }
-            return;
-        }
-        if let ([x0, x1], [o0, o1]) = (xs, outs.as_mut_slice()) {
-            for (r, (p0, p1)) in o0.iter_mut().zip(o1.iter_mut()).enumerate() {
-                let i = start + r;
-                let (row_cols, vals) = (&indices[offsets[i]..offsets[i + 1]], &values[offsets[i]..offsets[i + 1]]);
-                let (mut s0, mut s1) = (0.0f64, 0.0f64);
-                for (&j, &v) in row_cols.iter().zip(vals) {
-                    let v: f64 = v.into();
-                    let j = j as usize;
-                    s0 += v * x0[j];
-                    s1 += v * x1[j];
-                }
-                *p0 = map(i, 0, s0);
-                *p1 = map(i, 1, s1);
-            }
-            return;
-        }
         for group in (0..xs.len()).step_by(FUSED) {
             let width = FUSED.min(xs.len() - group);
-            for r in 0..outs.first().map_or(0, |o| o.len()) {
-                let i = start + r;
-                let (row_cols, vals) = (&indices[offsets[i]..offsets[i + 1]], &values[offsets[i]..offsets[i + 1]]);
-                let mut acc = [0.0f64; FUSED];
-                for (&j, &v) in row_cols.iter().zip(vals) {
-                    let v: f64 = v.into();
-                    let j = j as usize;
-                    for (c, a) in acc.iter_mut().enumerate().take(width) {
-                        *a += v * xs[group + c][j];
-                    }
-                }
-                for (c, a) in acc.iter().enumerate().take(width) {
-                    outs[group + c][r] = map(i, group + c, *a);
-                }
+            let (x, o) = (&xs[group..group + width], &mut outs[group..group + width]);
+            let map = |i: usize, c: usize, sum: f64| map(i, group + c, sum);
+            match width {
+                1 => fused_rows::<V, 1>(csr, start, x, o, map),
+                2 => fused_rows::<V, 2>(csr, start, x, o, map),
+                3 => fused_rows::<V, 3>(csr, start, x, o, map),
+                _ => fused_rows::<V, FUSED>(csr, start, x, o, map),
             }
         }
     });
+}
+
+/// Vectors per pass of [`mul_vecs_map_into`] (one pass over the matrix serves them all).
+const FUSED: usize = 4;
+
+/// Rows `start..start + outs[0].len()` of `A x_c` for the `W` vectors `xs` (`outs[c][r] =
+/// map(i, c, Σ_j a_ij x_c[j])` for row `i = start + r`), each sum in the row's entry order.
+fn fused_rows<V: Copy + Into<f64>, const W: usize>(
+    (offsets, indices, values): (&[usize], &[u32], &[V]),
+    start: usize,
+    xs: &[&[f64]],
+    outs: &mut [&mut [f64]],
+    map: impl Fn(usize, usize, f64) -> f64,
+) {
+    let xs: &[&[f64]; W] = xs.try_into().expect("W vectors");
+    let outs: &mut [&mut [f64]; W] = outs.try_into().expect("W outputs");
+    for r in 0..outs[0].len() {
+        let i = start + r;
+        let range = offsets[i]..offsets[i + 1];
+        let mut acc = [0.0f64; W];
+        for (&j, &v) in indices[range.clone()].iter().zip(&values[range]) {
+            let (j, v): (usize, f64) = (j as usize, v.into());
+            for (a, x) in acc.iter_mut().zip(xs) {
+                *a += v * x[j];
+            }
+        }
+        for (c, (o, a)) in outs.iter_mut().zip(acc).enumerate() {
+            o[r] = map(i, c, a);
+        }
+    }
 }
 
 #[cfg(test)]

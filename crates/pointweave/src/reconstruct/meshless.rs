@@ -263,7 +263,7 @@ pub(crate) struct Finished {
 /// The last steps of both methods, timed into `stages`: if `flips`, the normal-guided flips and
 /// then the repair of the folds they leave (a triangle around a vertex that the map put on the
 /// wrong side of its neighbours cannot be mended by one flip: the disc of triangles around it is
-/// re-triangulated in its plane, `snap::repair_folds`, which keeps the vertices and the
+/// re-triangulated in its plane, `snap::patch::repair_folds`, which keeps the vertices and the
 /// boundary); then the count of triangles still flipped against `normals` and the topology
 /// report.
 pub(crate) fn finish(
