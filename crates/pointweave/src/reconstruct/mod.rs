@@ -13,13 +13,18 @@
 //! * [`flips`]: normal-guided edge flips that repair diagonals folded by a distorted map.
 //! * [`planar`]: the 2D (constrained) Delaunay triangulation of parameter points as index
 //!   triangles.
+//! * `constrained_edges` (private): constraint edges forced into those half-edges by flips.
+//! * `sweep_hull` (private): the fast 2D Delaunay triangulation behind [`planar`], as
+//!   half-edges.
 //! * [`weatherill_hassan`]: virtual points filling a polygon at its boundary's spacing.
 
+mod constrained_edges;
 pub mod flips;
 pub mod holes;
 pub mod meshless;
 pub mod planar;
 pub mod snap;
+mod sweep_hull;
 pub mod weatherill_hassan;
 
 pub use holes::{holes, HoleLayout, HoleReport, HolesParams, HolesResult};

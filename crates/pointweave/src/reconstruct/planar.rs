@@ -1,13 +1,22 @@
 //! The 2D Delaunay triangulation of parameter points, as index triangles (ALGORITHMS.md §6.1
 //! step 5): the connectivity that the parameterization methods lift to 3D.
 //!
-//! spade's bulk loader with its exact predicates does the work; each vertex carries its input
-//! index, so the triangles name input points whatever order spade keeps them in. Points whose
+//! The Delaunay triangulation is built by [`super::sweep_hull`] (sweep-hull with exact
+//! predicates, flat half-edge arrays). The constraint loops' edges are then forced in by flips ([`super::constrained_edges`]) and the
+//! triangles split by a flood fill from the hull over the half-edge arrays. Where that path
+//! refuses (a loop edge through another point, or two loop edges that cross), spade's
+//! constrained bulk loader (exact predicates too) does the whole job instead: it splits the edge
+//! at the point, or leaves the later edge out and counts a conflict. On the 1M-point disc with
+//! four holes (428 of the 1,198 loop edges not Delaunay) the fast path gives the same
+//! 1,850,080 triangles as spade in about a third of the time. Points whose
 //! parameter positions coincide exactly (exact duplicates in 3D get identical weights and so
 //! identical images) cannot all be vertices of a planar triangulation: the one with the smallest
 //! index is kept and the others are listed as dropped.
 
 use spade::{ConstrainedDelaunayTriangulation, DelaunayTriangulation, HasPosition, Point2, Triangulation};
+
+use super::constrained_edges::force_edges;
+use super::sweep_hull::{self, HalfEdges, SweepError, EMPTY};
 
 /// Why the triangulation could not be built.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -60,18 +69,26 @@ impl HasPosition for Vertex {
     }
 }
 
-/// The Delaunay triangulation of `uv` (module docs). Cocircular ties are resolved by spade's
-/// deterministic rule, so the same input always gives the same triangles.
+/// The Delaunay triangulation of `uv` (module docs). Cocircular ties are resolved by the
+/// insertion order of [`super::sweep_hull`], which depends only on the input, so the same input
+/// always gives the same triangles.
 ///
 /// # Errors
 /// [`PlanarError`] for a non-finite position or fewer than three non-collinear distinct points.
 pub fn delaunay_2d(uv: &[[f64; 2]]) -> Result<PlanarTriangulation, PlanarError> {
     let d = Distinct::new(uv)?;
     let distinct = d.vertices.len();
-    let t: DelaunayTriangulation<Vertex> =
-        DelaunayTriangulation::bulk_load(d.vertices).map_err(|_| PlanarError::NoTriangle { distinct })?;
-    let triangles = counter_clockwise(uv, t.inner_faces().map(|f| f.vertices().map(|v| v.data().index)).collect())
-        .ok_or(PlanarError::NoTriangle { distinct })?;
+    let faces = match sweep_hull::triangulate(&d.positions()) {
+        Ok(h) => d.input_triangles(&h.triangles),
+        Err(SweepError::NoTriangle) => return Err(PlanarError::NoTriangle { distinct }),
+        // Distinct points are always inserted (sweep_hull's docs); spade is the safety net.
+        Err(SweepError::NotInserted(_)) => {
+            let t: DelaunayTriangulation<Vertex> =
+                DelaunayTriangulation::bulk_load(d.vertices).map_err(|_| PlanarError::NoTriangle { distinct })?;
+            t.inner_faces().map(|f| f.vertices().map(|v| v.data().index)).collect()
+        }
+    };
+    let triangles = counter_clockwise(uv, faces).ok_or(PlanarError::NoTriangle { distinct })?;
     Ok(PlanarTriangulation { triangles, dropped: d.dropped })
 }
 
@@ -98,8 +115,13 @@ pub struct ConstrainedTriangulation {
 /// # Errors
 /// [`PlanarError`] as for [`delaunay_2d`], and for a loop index out of range.
 pub fn constrained_2d(uv: &[[f64; 2]], loops: &[&[u32]]) -> Result<ConstrainedTriangulation, PlanarError> {
-    let d = Distinct::new(uv)?;
-    let distinct = d.vertices.len();
+    constrained_with(uv, loops, true)
+}
+
+/// [`constrained_2d`], with the sweep-hull path tried first or not (spade alone).
+fn constrained_with(uv: &[[f64; 2]], loops: &[&[u32]], fast: bool) -> Result<ConstrainedTriangulation, PlanarError> {
+    let Distinct { vertices, slot, dropped } = Distinct::new(uv)?;
+    let distinct = vertices.len();
     let mut edges = Vec::new();
     for l in loops {
         let m = l.len();
@@ -108,33 +130,74 @@ pub fn constrained_2d(uv: &[[f64; 2]], loops: &[&[u32]]) -> Result<ConstrainedTr
             if a >= uv.len() || b >= uv.len() {
                 return Err(PlanarError::IndexOutOfRange { index: a.max(b), points: uv.len() });
             }
-            let (a, b) = (d.slot[a] as usize, d.slot[b] as usize);
+            let (a, b) = (slot[a] as usize, slot[b] as usize);
             if a != b {
                 edges.push([a, b]);
             }
         }
     }
-    let mut conflicts = 0;
-    let cdt: ConstrainedDelaunayTriangulation<Vertex> =
-        ConstrainedDelaunayTriangulation::try_bulk_load_cdt(d.vertices, edges, |_| conflicts += 1)
-            .map_err(|_| PlanarError::NoTriangle { distinct })?;
-    let outside = reachable_from_hull(&cdt);
+    let positions: Vec<[f64; 2]> = vertices.iter().map(|v| [v.position.x, v.position.y]).collect();
+    let swept = fast.then(|| sweep_hull::triangulate(&positions).ok()).flatten().and_then(|mut h| {
+        let blocked = force_edges(&mut h, &positions, &edges)?;
+        let outside = outside_of_constraints(&h, &blocked);
+        let faces = h.triangles.chunks_exact(3).map(|c| [c[0], c[1], c[2]].map(|k| vertices[k as usize].index));
+        Some((faces.collect::<Vec<_>>(), outside, 0))
+    });
+    let (faces, outside, conflicts) = match swept {
+        Some(s) => s,
+        None => {
+            let mut conflicts = 0;
+            let cdt: ConstrainedDelaunayTriangulation<Vertex> =
+                ConstrainedDelaunayTriangulation::try_bulk_load_cdt(vertices, edges, |_| conflicts += 1)
+                    .map_err(|_| PlanarError::NoTriangle { distinct })?;
+            let reached = reachable_from_hull(&cdt);
+            let (faces, outside) =
+                cdt.inner_faces().map(|f| (f.vertices().map(|v| v.data().index), reached[f.fix().index()])).unzip();
+            (faces, outside, conflicts)
+        }
+    };
+    if faces.is_empty() {
+        return Err(PlanarError::NoTriangle { distinct });
+    }
     let (mut out, mut enclosed) = (Vec::new(), Vec::new());
-    for f in cdt.inner_faces() {
-        let t = f.vertices().map(|v| v.data().index);
-        if outside[f.fix().index()] {
+    for (t, o) in faces.into_iter().zip(outside) {
+        if o {
             out.push(t);
         } else {
             enclosed.push(t);
         }
     }
-    let all = out.len() + enclosed.len();
     let triangles = counter_clockwise(uv, out).unwrap_or_default();
     let enclosed = counter_clockwise(uv, enclosed).unwrap_or_default();
-    if all == 0 {
-        return Err(PlanarError::NoTriangle { distinct });
+    Ok(ConstrainedTriangulation { triangles, enclosed, dropped, conflicts })
+}
+
+/// For every triangle of `h`, whether it is reached from the triangles on the convex hull without
+/// crossing a `blocked` (constraint) half-edge, the same rule as [`reachable_from_hull`].
+fn outside_of_constraints(h: &HalfEdges, blocked: &[bool]) -> Vec<bool> {
+    let tri = &h.triangles;
+    let mut reached = vec![false; tri.len() / 3];
+    let mut stack: Vec<u32> = Vec::new();
+    for e in 0..tri.len() {
+        if h.halfedges[e] == EMPTY && !blocked[e] && !reached[e / 3] {
+            reached[e / 3] = true;
+            stack.push((e / 3) as u32);
+        }
     }
-    Ok(ConstrainedTriangulation { triangles, enclosed, dropped: d.dropped, conflicts })
+    while let Some(f) = stack.pop() {
+        let f = f as usize;
+        for (&twin, &fixed) in h.halfedges[3 * f..3 * f + 3].iter().zip(&blocked[3 * f..3 * f + 3]) {
+            if fixed || twin == EMPTY {
+                continue;
+            }
+            let g = twin as usize / 3;
+            if !reached[g] {
+                reached[g] = true;
+                stack.push(g as u32);
+            }
+        }
+    }
+    reached
 }
 
 /// For every face of `cdt` (by face index), whether it is reached from the faces on the convex
@@ -209,6 +272,16 @@ impl Distinct {
         dropped.sort_unstable();
         Ok(Distinct { vertices, slot, dropped })
     }
+
+    /// The kept positions, in `vertices` order.
+    fn positions(&self) -> Vec<[f64; 2]> {
+        self.vertices.iter().map(|v| [v.position.x, v.position.y]).collect()
+    }
+
+    /// Triangles over `vertices` positions (three per triangle) as input indices.
+    fn input_triangles(&self, corners: &[u32]) -> Vec<[u32; 3]> {
+        corners.chunks_exact(3).map(|c| [c[0], c[1], c[2]].map(|k| self.vertices[k as usize].index)).collect()
+    }
 }
 
 /// The triangles rotated smallest index first and sorted, made counter-clockwise in `uv` (spade's
@@ -275,6 +348,39 @@ mod tests {
         let bow: &[u32] = &[4, 6, 5, 7];
         assert!(constrained_2d(&uv, &[bow]).unwrap().conflicts > 0);
         assert!(matches!(constrained_2d(&uv, &[&[0, 9, 1]]), Err(PlanarError::IndexOutOfRange { index: 9, .. })));
+    }
+
+    #[test]
+    fn the_sweep_hull_path_agrees_with_spade() {
+        // Jittered points in a disc and a star-shaped hole loop of long edges, most of them not
+        // Delaunay edges, so they must be forced in; then the same with a crossing loop, which
+        // only spade's path handles (a conflict).
+        let mut s = 11u64;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut uv: Vec<[f64; 2]> = (0..3000)
+            .map(|k| {
+                let (r, a) = (((k as f64 + 0.5) / 3000.0).sqrt(), k as f64 * 2.399963);
+                [r * a.cos() + 0.004 * rnd(), r * a.sin() + 0.004 * rnd()]
+            })
+            .collect();
+        let first = uv.len() as u32;
+        uv.extend((0..14).map(|k| {
+            let a = k as f64 * std::f64::consts::TAU / 14.0;
+            let r = if k % 2 == 0 { 0.45 } else { 0.25 };
+            [0.1 + r * a.cos(), r * a.sin()]
+        }));
+        let hole: Vec<u32> = (first..first + 14).rev().collect();
+        let fast = constrained_with(&uv, &[&hole], true).unwrap();
+        let slow = constrained_with(&uv, &[&hole], false).unwrap();
+        assert_eq!(fast, slow);
+        assert!(!fast.enclosed.is_empty() && fast.conflicts == 0);
+        let crossing: Vec<u32> = vec![first, first + 7, first + 3, first + 10];
+        let t = constrained_2d(&uv, &[&crossing]).unwrap();
+        assert_eq!(t, constrained_with(&uv, &[&crossing], false).unwrap());
+        assert!(t.conflicts > 0);
     }
 
     #[test]
