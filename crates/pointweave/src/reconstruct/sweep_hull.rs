@@ -286,6 +286,30 @@ pub(crate) fn triangulate(points: &[[f64; 2]]) -> Result<HalfEdges, SweepError> 
     let centre = [points[i0][0] + dx, points[i0][1] + dy];
     let mut order: Vec<(f64, u32)> = points.iter().enumerate().map(|(i, &p)| (dist2(centre, p), i as u32)).collect();
     order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    // The sweep runs on the points renumbered in insertion order: consecutive insertions touch
+    // nearby entries of the point and hull arrays (a third faster at 1M points than indexing
+    // the input order), and the triangles are numbered back at the end.
+    let mut rank = vec![0u32; n];
+    for (r, &(_, i)) in order.iter().enumerate() {
+        rank[i as usize] = r as u32;
+    }
+    let sorted: Vec<[f64; 2]> = order.iter().map(|&(_, i)| points[i as usize]).collect();
+    let seeds = [i0, i1, i2].map(|i| rank[i]);
+    let mut t = sweep(&sorted, seeds, centre).map_err(|e| match e {
+        SweepError::NotInserted(r) => SweepError::NotInserted(order[r as usize].1),
+        e => e,
+    })?;
+    for v in &mut t.triangles {
+        *v = order[*v as usize].1;
+    }
+    Ok(t)
+}
+
+/// The sweep over `points` in insertion order, from the seed triangle `seeds` (clockwise) whose
+/// circumcentre is `centre`.
+fn sweep(points: &[[f64; 2]], [v0, v1, v2]: [u32; 3], centre: [f64; 2]) -> Result<HalfEdges, SweepError> {
+    let n = points.len();
+    let (i0, i1, i2) = (v0 as usize, v1 as usize, v2 as usize);
 
     let hash_len = ((n as f64).sqrt().ceil() as usize).max(1);
     let mut hull = Hull {
@@ -296,7 +320,6 @@ pub(crate) fn triangulate(points: &[[f64; 2]]) -> Result<HalfEdges, SweepError> 
         start: i0 as u32,
         centre,
     };
-    let (v0, v1, v2) = (i0 as u32, i1 as u32, i2 as u32);
     hull.next[i0] = v1;
     hull.prev[i2] = v1;
     hull.next[i1] = v2;
@@ -321,7 +344,7 @@ pub(crate) fn triangulate(points: &[[f64; 2]]) -> Result<HalfEdges, SweepError> 
     };
     b.add([v0, v1, v2], [EMPTY; 3]);
 
-    for &(_, i) in &order {
+    for i in 0..n as u32 {
         if i == v0 || i == v1 || i == v2 {
             continue;
         }
