@@ -205,10 +205,17 @@ impl MultigridHierarchy {
             .collect();
         // Unknowns of each node: node k owns `node_start[k]..node_start[k + 1]`.
         let mut node_start: Vec<usize> = (0..=n).collect();
-        let (mut cur_b, mut cur_m) = (b.clone(), m.clone());
-        while cur_m.rows() > params.coarse_size.max(1) && hierarchy.coarse.len() + 1 < params.max_levels.max(1) {
+        // The level being coarsened is the last coarse one, or the fine `b`, `m` themselves:
+        // borrowed, never copied (a copy of the fine matrices cost a second of page faults at
+        // a million unknowns).
+        let mut coarse: Vec<(CsrMatrix, CsrMatrix)> = Vec::new();
+        loop {
+            let (cur_b, cur_m) = coarse.last().map_or((b, m), |(x, y)| (x, y));
+            if cur_m.rows() <= params.coarse_size.max(1) || coarse.len() + 1 >= params.max_levels.max(1) {
+                break;
+            }
             let nodes = node_start.len() - 1;
-            let strength = node_strength(&cur_m, &node_start);
+            let strength = node_strength(cur_m, &node_start);
             let (aggregate, count) = aggregate(&strength, params.strength);
             if count == 0 || count as f64 > 0.8 * nodes as f64 {
                 break;
@@ -219,7 +226,7 @@ impl MultigridHierarchy {
                 break;
             }
             // Plain aggregation for a nonsymmetric matrix (`build_single`).
-            let p = if symmetric { smooth_prolongator(&cur_m, p0) } else { p0 };
+            let p = if symmetric { smooth_prolongator(cur_m, p0) } else { p0 };
             let pt = p.transpose();
             let next_b = pt.mul_mat(&cur_b.mul_mat(&p));
             // For one matrix, `M` is the symmetric part of `B` on every level (`Pᵀ S P` is the
@@ -227,10 +234,10 @@ impl MultigridHierarchy {
             let next_m = if single { symmetric_part(&next_b) } else { pt.mul_mat(&cur_m.mul_mat(&p)) };
             hierarchy.prolongators.push(p);
             hierarchy.restrictions.push(pt);
-            hierarchy.coarse.push((next_b.clone(), next_m.clone()));
-            (cur_b, cur_m) = (next_b, next_m);
+            coarse.push((next_b, next_m));
             (basis, node_start) = (next_basis, next_start);
         }
+        hierarchy.coarse = coarse;
         hierarchy
     }
 
@@ -240,11 +247,11 @@ impl MultigridHierarchy {
     /// # Panics
     /// If the size differs (a caller bug).
     pub fn replace_b(&mut self, b: &CsrMatrix) {
-        let mut cur = b.clone();
-        for (level, p) in self.prolongators.iter().enumerate() {
+        for level in 0..self.prolongators.len() {
+            let cur = if level == 0 { b } else { &self.coarse[level - 1].0 };
+            let p = &self.prolongators[level];
             assert_eq!(cur.rows(), p.rows(), "size");
-            cur = self.restrictions[level].mul_mat(&cur.mul_mat(p));
-            self.coarse[level].0 = cur.clone();
+            self.coarse[level].0 = self.restrictions[level].mul_mat(&cur.mul_mat(p));
         }
     }
 
