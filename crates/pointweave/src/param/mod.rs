@@ -276,20 +276,20 @@ pub fn convex_combination_map_from_rows_in_order(
     )
     .expect("the rows cannot fail")
     .expect("renumbered columns are in range");
-    // Right-hand sides: minus the weighted fixed positions, summed in column order.
-    let rhs: [Vec<f64>; 2] = [0, 1].map(|c| {
-        free_points
-            .par_iter()
-            .with_min_len(4096)
-            .map(|&i| {
-                let (cols, vals) = l.row(i);
-                cols.iter()
-                    .zip(vals)
-                    .filter(|&(&j, _)| !free[j as usize])
-                    .fold(0.0, |acc, (&j, &v)| acc - v * positions[fixed_slot[j as usize] as usize][c])
+    // Right-hand sides: minus the weighted fixed positions, summed in column order; both
+    // coordinates in one pass over the rows.
+    let sums: Vec<[f64; 2]> = free_points
+        .par_iter()
+        .with_min_len(4096)
+        .map(|&i| {
+            let (cols, vals) = l.row(i);
+            cols.iter().zip(vals).filter(|&(&j, _)| !free[j as usize]).fold([0.0, 0.0], |acc, (&j, &v)| {
+                let q = positions[fixed_slot[j as usize] as usize];
+                [acc[0] - v * q[0], acc[1] - v * q[1]]
             })
-            .collect()
-    });
+        })
+        .collect();
+    let rhs: [Vec<f64>; 2] = [0, 1].map(|c| sums.iter().map(|s| s[c]).collect());
     let centre = positions.iter().fold([0.0, 0.0], |c, q| [c[0] + q[0], c[1] + q[1]]);
     let k = positions.len().max(1) as f64;
     let mut uv: Vec<[f64; 2]> = (0..n)
