@@ -13,9 +13,9 @@
 //! * [`flips`]: normal-guided edge flips that repair diagonals folded by a distorted map.
 //! * [`planar`]: the 2D (constrained) Delaunay triangulation of parameter points as index
 //!   triangles.
-//! * `constrained_edges` (private): constraint edges forced into those half-edges by flips.
 //! * `sweep_hull` (private): the fast 2D Delaunay triangulation behind [`planar`], as
 //!   half-edges.
+//! * `constrained_edges` (private): constraint edges forced into those half-edges by flips.
 //! * [`weatherill_hassan`]: virtual points filling a polygon at its boundary's spacing.
 
 mod constrained_edges;

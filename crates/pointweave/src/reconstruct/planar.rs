@@ -1,9 +1,9 @@
 //! The 2D Delaunay triangulation of parameter points, as index triangles (ALGORITHMS.md §6.1
 //! step 5): the connectivity that the parameterization methods lift to 3D.
 //!
-//! The Delaunay triangulation is built by [`super::sweep_hull`] (sweep-hull with exact
-//! predicates, flat half-edge arrays). The constraint loops' edges are then forced in by flips ([`super::constrained_edges`]) and the
-//! triangles split by a flood fill from the hull over the half-edge arrays. Where that path
+//! The Delaunay triangulation is built by `sweep_hull` (a private module: sweep-hull with exact
+//! predicates, flat half-edge arrays). The constraint loops' edges are then forced in by flips
+//! (the private `constrained_edges`) and the triangles split by a flood fill from the hull over the half-edge arrays. Where that path
 //! refuses (a loop edge through another point, or two loop edges that cross), spade's
 //! constrained bulk loader (exact predicates too) does the whole job instead: it splits the edge
 //! at the point, or leaves the later edge out and counts a conflict. On the 1M-point disc with
@@ -70,7 +70,7 @@ impl HasPosition for Vertex {
 }
 
 /// The Delaunay triangulation of `uv` (module docs). Cocircular ties are resolved by the
-/// insertion order of [`super::sweep_hull`], which depends only on the input, so the same input
+/// insertion order of the sweep (module docs), which depends only on the input, so the same input
 /// always gives the same triangles.
 ///
 /// # Errors
