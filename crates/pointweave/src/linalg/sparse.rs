@@ -135,20 +135,31 @@ impl CsrMatrix {
             }
         }
         let nnz = built.iter().map(|b| b.1.len()).sum();
-        let mut m = CsrMatrix { cols, offsets: Vec::with_capacity(rows + 1), ..Default::default() };
-        m.offsets.push(0);
-        m.indices.reserve_exact(nnz);
-        m.values.reserve_exact(nnz);
-        for (lengths, indices, values) in built {
-            let mut at = m.indices.len();
-            m.offsets.extend(lengths.iter().map(|&l| {
+        let mut offsets = Vec::with_capacity(rows + 1);
+        offsets.push(0);
+        let mut at = 0;
+        for (lengths, _, _) in &built {
+            offsets.extend(lengths.iter().map(|&l| {
                 at += l;
                 at
             }));
-            m.indices.extend_from_slice(&indices);
-            m.values.extend_from_slice(&values);
         }
-        Ok(Ok(m))
+        // The blocks are copied into place in parallel (the first touch of the final arrays'
+        // pages is the slow part at millions of entries).
+        let (mut indices, mut values) = (vec![0u32; nnz], vec![0.0f64; nnz]);
+        let mut pieces = Vec::with_capacity(built.len());
+        let (mut rest_i, mut rest_v) = (indices.as_mut_slice(), values.as_mut_slice());
+        for block in &built {
+            let (head_i, tail_i) = std::mem::take(&mut rest_i).split_at_mut(block.1.len());
+            let (head_v, tail_v) = std::mem::take(&mut rest_v).split_at_mut(block.2.len());
+            pieces.push((head_i, head_v, block));
+            (rest_i, rest_v) = (tail_i, tail_v);
+        }
+        pieces.into_par_iter().for_each(|(to_i, to_v, (_, from_i, from_v))| {
+            to_i.copy_from_slice(from_i);
+            to_v.copy_from_slice(from_v);
+        });
+        Ok(Ok(CsrMatrix { cols, offsets, indices, values }))
     }
 
     /// `y = A x`, rows in parallel (each row summed in column order, so the result does not
