@@ -384,6 +384,23 @@ mod tests {
     }
 
     #[test]
+    fn power_of_two_scalings_give_the_same_triangles() {
+        // Scaling by a power of two is exact, so every predicate keeps its sign: the same
+        // triangles at the ends of the allowed range (near 2^200 and 2^-140).
+        let mut s = 5u64;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let uv: Vec<[f64; 2]> = (0..500).map(|_| [rnd() + 0.5, rnd() + 0.5]).collect();
+        let reference = delaunay_2d(&uv).unwrap();
+        for scale in [2f64.powi(199), 2f64.powi(-139)] {
+            let scaled: Vec<[f64; 2]> = uv.iter().map(|p| [p[0] * scale, p[1] * scale]).collect();
+            assert_eq!(delaunay_2d(&scaled).unwrap(), reference, "scale {scale:e}");
+        }
+    }
+
+    #[test]
     fn bad_input_is_an_error() {
         assert_eq!(delaunay_2d(&[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]), Err(PlanarError::NoTriangle { distinct: 3 }));
         assert_eq!(delaunay_2d(&[[0.0, 0.0], [1.0, 1.0]]), Err(PlanarError::NoTriangle { distinct: 2 }));
