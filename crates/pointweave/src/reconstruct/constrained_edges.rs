@@ -209,15 +209,10 @@ mod tests {
     use super::*;
     use robust::{incircle, Coord};
 
-    fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (*seed >> 11) as f64 / (1u64 << 53) as f64
-    }
-
     /// Random points plus a zigzag polygon of long edges that Delaunay does not have.
     fn scene(seed: u64) -> (Vec<[f64; 2]>, Vec<[usize; 2]>) {
-        let mut s = seed;
-        let mut points: Vec<[f64; 2]> = (0..600).map(|_| [lcg(&mut s), lcg(&mut s)]).collect();
+        let mut rng = pointweave_testkit::Rng::new(seed);
+        let mut points: Vec<[f64; 2]> = (0..600).map(|_| [rng.uniform(), rng.uniform()]).collect();
         let first = points.len();
         let ring: Vec<[f64; 2]> = (0..9)
             .map(|k| {

@@ -355,15 +355,11 @@ mod tests {
         // Jittered points in a disc and a star-shaped hole loop of long edges, most of them not
         // Delaunay edges, so they must be forced in; then the same with a crossing loop, which
         // only spade's path handles (a conflict).
-        let mut s = 11u64;
-        let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = pointweave_testkit::Rng::new(11);
         let mut uv: Vec<[f64; 2]> = (0..3000)
             .map(|k| {
                 let (r, a) = (((k as f64 + 0.5) / 3000.0).sqrt(), k as f64 * 2.399963);
-                [r * a.cos() + 0.004 * rnd(), r * a.sin() + 0.004 * rnd()]
+                [r * a.cos() + 0.004 * rng.uniform(), r * a.sin() + 0.004 * rng.uniform()]
             })
             .collect();
         let first = uv.len() as u32;
@@ -387,12 +383,8 @@ mod tests {
     fn power_of_two_scalings_give_the_same_triangles() {
         // Scaling by a power of two is exact, so every predicate keeps its sign: the same
         // triangles at the ends of the allowed range (near 2^200 and 2^-140).
-        let mut s = 5u64;
-        let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let uv: Vec<[f64; 2]> = (0..500).map(|_| [rnd() + 0.5, rnd() + 0.5]).collect();
+        let mut rng = pointweave_testkit::Rng::new(5);
+        let uv: Vec<[f64; 2]> = (0..500).map(|_| [rng.uniform() + 0.5, rng.uniform() + 0.5]).collect();
         let reference = delaunay_2d(&uv).unwrap();
         for scale in [2f64.powi(199), 2f64.powi(-139)] {
             let scaled: Vec<[f64; 2]> = uv.iter().map(|p| [p[0] * scale, p[1] * scale]).collect();

@@ -396,11 +396,6 @@ fn sweep(points: &[[f64; 2]], [v0, v1, v2]: [u32; 3], centre: [f64; 2]) -> Resul
 mod tests {
     use super::*;
 
-    fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (*seed >> 11) as f64 / (1u64 << 53) as f64
-    }
-
     /// Every triangle clockwise with positive area, twins consistent, every point used, the
     /// Euler count of a triangulated convex region, and the empty-circle property checked by
     /// brute force against every point.
@@ -434,8 +429,8 @@ mod tests {
 
     #[test]
     fn random_points_give_the_delaunay_triangulation() {
-        let mut s = 7;
-        let points: Vec<[f64; 2]> = (0..400).map(|_| [lcg(&mut s), lcg(&mut s)]).collect();
+        let mut rng = pointweave_testkit::Rng::new(7);
+        let points: Vec<[f64; 2]> = (0..400).map(|_| [rng.uniform(), rng.uniform()]).collect();
         check(&points, &triangulate(&points).unwrap());
     }
 
@@ -464,9 +459,9 @@ mod tests {
     #[test]
     fn near_degenerate_points_are_handled_exactly() {
         // Points a few ulps off a line and off a circle, where a floating-point incircle errs.
-        let mut s = 3;
+        let mut rng = pointweave_testkit::Rng::new(3);
         let mut points: Vec<[f64; 2]> = (0..200).map(|k| [k as f64 * 0.01, k as f64 * 0.01 * (1.0 + 1e-15)]).collect();
-        points.extend((0..200).map(|_| [lcg(&mut s) * 2.0, lcg(&mut s) * 2.0]));
+        points.extend((0..200).map(|_| [rng.range(0.0, 2.0), rng.range(0.0, 2.0)]));
         check(&points, &triangulate(&points).unwrap());
         let tiny: Vec<[f64; 2]> =
             (0..50).flat_map(|i| (0..50).map(move |j| [1.0 + i as f64 * 1e-12, 1.0 + j as f64 * 1e-12])).collect();
